@@ -1,0 +1,84 @@
+"""Conversions between ROS messages and numpy/sim types (cv_bridge is not on PyPI; this is all we need)."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point
+from geometry_msgs.msg import Pose as PoseMsg
+from sensor_msgs.msg import CameraInfo, Image
+
+from snare_ros.sim.camera import CameraSpec
+from snare_ros.sim.geometry import Pose
+
+ENCODINGS = {"rgb8": (np.uint8, 3), "mono8": (np.uint8, 1), "32FC1": (np.float32, 1), "32SC1": (np.int32, 1)}
+
+
+def image_to_numpy(msg: Image) -> np.ndarray:
+    """HxW or HxWxC array of an image message; ValueError on an unknown encoding or a size mismatch."""
+    if msg.encoding not in ENCODINGS:
+        raise ValueError(f"unsupported image encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})")
+    dtype, channels = ENCODINGS[msg.encoding]
+    itemsize = np.dtype(dtype).itemsize
+    if msg.step != msg.width * channels * itemsize or len(msg.data) != msg.step * msg.height:
+        raise ValueError(f"{msg.encoding} image {msg.width}x{msg.height} has step {msg.step} and "
+                         f"{len(msg.data)} bytes; expected step {msg.width * channels * itemsize}")
+    array = np.frombuffer(bytes(msg.data), dtype=dtype).reshape(msg.height, msg.width, channels)
+    return array[..., 0] if channels == 1 else array
+
+
+def numpy_to_image(array: np.ndarray, encoding: str, header=None) -> Image:
+    dtype, channels = ENCODINGS[encoding]
+    array = np.ascontiguousarray(array, dtype=dtype)
+    if (array.ndim == 2 and channels != 1) or (array.ndim == 3 and array.shape[2] != channels):
+        raise ValueError(f"array of shape {array.shape} does not fit encoding {encoding}")
+    msg = Image()
+    if header is not None:
+        msg.header = header
+    msg.height, msg.width = array.shape[:2]
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = msg.width * channels * array.itemsize
+    msg.data = array.tobytes()
+    return msg
+
+
+def camera_info(spec: CameraSpec, header=None) -> CameraInfo:
+    info = CameraInfo()
+    if header is not None:
+        info.header = header
+    info.width, info.height = spec.width, spec.height
+    info.distortion_model = "plumb_bob"
+    info.d = [0.0] * 5
+    k = spec.matrix
+    info.k = k.flatten().tolist()
+    info.r = np.eye(3).flatten().tolist()
+    info.p = np.hstack([k, np.zeros((3, 1))]).flatten().tolist()
+    return info
+
+
+def intrinsics_from_info(info: CameraInfo) -> np.ndarray:
+    k = np.asarray(info.k, float).reshape(3, 3)
+    if info.width == 0 or info.height == 0 or k[0, 0] <= 0 or k[1, 1] <= 0:
+        raise ValueError(f"camera info has no usable intrinsics (size {info.width}x{info.height}, K={k.tolist()})")
+    return k
+
+
+def pose_to_msg(pose: Pose) -> PoseMsg:
+    msg = PoseMsg()
+    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in pose.position)
+    o = msg.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in pose.orientation)
+    return msg
+
+
+def msg_to_pose(msg: PoseMsg) -> Pose:
+    o = msg.orientation
+    q = np.array([o.x, o.y, o.z, o.w])
+    if not np.isfinite(q).all() or np.linalg.norm(q) < 1e-9:
+        raise ValueError(f"pose orientation {q.tolist()} is not a rotation")
+    return Pose.of((msg.position.x, msg.position.y, msg.position.z), q)
+
+
+def point(xyz) -> Point:
+    x, y, z = (float(v) for v in xyz)
+    return Point(x=x, y=y, z=z)
