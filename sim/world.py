@@ -16,6 +16,7 @@ from .scene import Scene, SceneObject, spawn_primitive
 PHYSICS_HZ = 240
 TABLE_SIZE = (1.0, 1.2, 0.05)
 TABLE_CENTRE = (0.45, 0.0)
+GRASP_OFFSET = 0.105  # panda_hand to the fingertips' grasp point, along the hand's z axis
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,14 @@ class SimWorld:
     def moving(self) -> bool:
         return bool(self._trajectory)
 
+    def joints(self) -> np.ndarray:
+        with self.lock:
+            return self.panda.joints()
+
+    def hand_pose(self) -> Pose:
+        with self.lock:
+            return self.panda.link_pose(HAND_LINK)
+
     # Camera
     def camera_pose(self) -> Pose:
         with self.lock:
@@ -164,14 +173,26 @@ class SimWorld:
     def hand_goal(self, camera_goal: Pose) -> Pose:
         return camera_goal * self.config.camera_mount.inverse()
 
+    def pregrasp_pose(self, target, height: float) -> Pose:
+        """Hand pose above target with the fingers pointing straight down."""
+        return Pose.of(np.asarray(target, float) + (0.0, 0.0, height + GRASP_OFFSET), (1.0, 0.0, 0.0, 0.0))
+
     def plan_camera_move(self, camera_goal: Pose) -> list[np.ndarray]:
         """Checked waypoints that bring the camera to camera_goal; raises UnreachableError with the reason."""
+        if camera_goal.position[2] < self.config.table_clearance_m:
+            raise UnreachableError(f"the camera goal is {camera_goal.position[2] * 100:.1f} cm above the table, "
+                                   f"below the {self.config.table_clearance_m * 100:.0f} cm clearance")
+        return self.plan_hand_move(self.hand_goal(camera_goal))
+
+    def plan_hand_move(self, hand_goal: Pose) -> list[np.ndarray]:
+        """Checked waypoints that bring panda_hand to hand_goal without touching the table or the objects."""
         with self.lock:
-            if camera_goal.position[2] < self.config.table_clearance_m:
-                raise UnreachableError(f"the camera goal is {camera_goal.position[2] * 100:.1f} cm above the table, "
-                                  f"below the {self.config.table_clearance_m * 100:.0f} cm clearance")
-            q = self.panda.solve_ik(self.hand_goal(camera_goal), self.config.tolerance)
+            q = self.panda.solve_ik(hand_goal, self.config.tolerance)
             return self.panda.plan(q, [self.table, *self.objects.values()], self.config.table_clearance_m)
+
+    def stop_motion(self) -> None:
+        with self.lock:
+            self._trajectory = [self.panda.joints()]
 
     def start_motion(self, waypoints: list[np.ndarray]) -> None:
         with self.lock:

@@ -1,0 +1,26 @@
+# Parameters of the `sim` executable's nodes (the defaults, spelled out to edit).
+sim:
+  ros__parameters:
+    real_time_factor: 1.0        # simulated seconds per wall second
+    scene_file: ""               # JSON scene (see config/scenes/); empty: a clear table
+camera:
+  ros__parameters:
+    rate_hz: 5.0                 # TinyRenderer on the CPU: ~130 ms per 640x480 frame
+    width: 640
+    height: 480
+    vertical_fov_deg: 58.0       # RealSense D435 colour stream
+    near: 0.1
+    far: 3.0
+    publish_segmentation: false  # ground truth for evaluation only
+arm:
+  ros__parameters:
+    initial_vantage: initial
+    pregrasp_height: 0.12
+    motion_timeout: 20.0
+    # azimuth (deg, 0 = away from the robot), elevation (deg), distance (m) from the workspace centre
+    vantages.initial: [180.0, 55.0, 0.45]
+    vantages.left: [120.0, 50.0, 0.45]
+    vantages.right: [-120.0, 50.0, 0.45]
+    vantages.left_high: [100.0, 70.0, 0.45]
+    vantages.right_high: [-100.0, 70.0, 0.45]
+    vantages.top: [180.0, 85.0, 0.5]

@@ -1,0 +1,141 @@
+"""Arm node: moves the wrist camera to vantage points (an action) and the gripper above a chosen object."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from snare_msgs.action import MoveToVantage
+from snare_msgs.msg import GroundingResult
+from std_msgs.msg import Header
+
+from snare_ros import qos
+from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.ros_io import msg_to_pose, pose_to_msg
+from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
+from snare_ros.sim.world import SimWorld
+
+FEEDBACK_PERIOD = 0.05
+CHOSEN = (GroundingResult.STATUS_OK, GroundingResult.STATUS_UNSURE, GroundingResult.STATUS_VANTAGE_UNREACHABLE)
+
+
+class ArmNode(Node):
+    """Drives the simulated Panda; a real robot replaces it with a MoveIt-backed server of the same action."""
+
+    def __init__(self, world: SimWorld) -> None:
+        super().__init__("arm")
+        self.world = world
+        initial = declare(self, "initial_vantage", "initial", "Vantage point the arm starts at")
+        self.pregrasp_height = declare(self, "pregrasp_height", 0.12,
+                                       "Height of the fingertips above a chosen object's centroid, metres", 0.03, 0.5)
+        self.timeout = declare(self, "motion_timeout", 20.0, "Longest a motion may take, seconds", 1.0, 300.0)
+        for name, vantage in list(world.config.vantages.items()):
+            world.config.vantages[name] = type(vantage)(*declare(
+                self, f"vantages.{name}", [vantage.azimuth_deg, vantage.elevation_deg, vantage.distance],
+                f"Vantage point {name!r}: azimuth and elevation (degrees) and distance (metres) from the workspace"))
+        try:
+            self.world.move_camera(world.vantage_pose(initial))
+        except (KeyError, UnreachableError) as err:
+            raise ParameterError(f"initial_vantage {initial!r}: {err.args[0]}") from err
+        motion_group = MutuallyExclusiveCallbackGroup()
+        self.action = ActionServer(self, MoveToVantage, "/arm/move_to_vantage", execute_callback=self.execute,
+                                   goal_callback=lambda _goal: GoalResponse.ACCEPT,
+                                   cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=motion_group)
+        self.create_subscription(GroundingResult, "/snare/referent", self.on_referent, qos.RESULTS,
+                                 callback_group=motion_group)
+        self.joint_pub = self.create_publisher(JointState, "/joint_states", qos.SENSOR)
+        self.hand_pub = self.create_publisher(PoseStamped, "/arm/hand_pose", qos.SENSOR)
+        self.create_timer(0.1, self.publish_state)
+        self.get_logger().info(f"at vantage {initial!r}; vantages: {', '.join(world.config.vantages)}")
+
+    def execute(self, goal_handle) -> MoveToVantage.Result:
+        goal = goal_handle.request
+        result = MoveToVantage.Result()
+        try:
+            target = self.world.vantage_pose(goal.vantage) if goal.vantage else msg_to_pose(goal.camera_pose)
+            waypoints = self.world.plan_camera_move(target)
+        except (KeyError, ValueError, UnreachableError) as err:
+            result.message = f"goal {goal.vantage or 'pose'} rejected: {err.args[0]}"
+            result.camera_pose = pose_to_msg(self.world.camera_pose())
+            self.get_logger().warning(result.message)
+            goal_handle.abort()
+            return result
+        outcome = self.follow(waypoints, self.world.camera_pose, target, goal_handle)
+        result.camera_pose = pose_to_msg(self.world.camera_pose())
+        result.position_error, result.orientation_error = self.world.camera_pose().distance_to(target)
+        tol = self.world.config.tolerance
+        result.success = (outcome == "done" and result.position_error <= tol.position_m
+                          and result.orientation_error <= tol.orientation_deg)
+        result.message = (f"reached {goal.vantage or 'pose'}: {result.position_error * 100:.2f} cm, "
+                          f"{result.orientation_error:.2f} deg" if result.success
+                          else f"{outcome}: {result.position_error * 100:.2f} cm, {result.orientation_error:.2f} deg "
+                          "from the goal")
+        if outcome == "canceled":
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result
+
+    def follow(self, waypoints, current_pose, target, goal_handle=None) -> str:
+        """Run a planned motion on the physics clock, with feedback; 'done', 'canceled' or 'timed out'."""
+        self.world.start_motion(waypoints)
+        start_distance = max(current_pose().distance_to(target)[0], 1e-6)
+        deadline = time.monotonic() + self.timeout
+        while self.world.moving:
+            if goal_handle is not None and goal_handle.is_cancel_requested:
+                self.world.stop_motion()
+                return "canceled"
+            if time.monotonic() > deadline:
+                self.world.stop_motion()
+                return "timed out"
+            if goal_handle is not None:
+                remaining = current_pose().distance_to(target)[0]
+                goal_handle.publish_feedback(MoveToVantage.Feedback(
+                    progress=float(np.clip(1.0 - remaining / start_distance, 0.0, 1.0)),
+                    distance_remaining=remaining))
+            time.sleep(FEEDBACK_PERIOD)
+        return "done"
+
+    def on_referent(self, msg: GroundingResult) -> None:
+        """Show the answer: the gripper goes to a pre-grasp pose above the chosen object."""
+        if msg.status not in CHOSEN or msg.chosen_id == 0:
+            return
+        p = msg.chosen_position
+        goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.pregrasp_height)
+        try:
+            outcome = self.follow(self.world.plan_hand_move(goal), self.world.hand_pose, goal)
+        except UnreachableError as err:
+            self.get_logger().warning(f"no pre-grasp above object {msg.chosen_id}: {err}")
+            return
+        self.get_logger().info(f"pre-grasp above object {msg.chosen_id}: {outcome}")
+
+    def publish_state(self) -> None:
+        header = Header(frame_id="world")
+        header.stamp = self.get_clock().now().to_msg()
+        names = [f"panda_joint{j + 1}" for j in ARM_JOINTS]
+        self.joint_pub.publish(JointState(header=header, name=names, position=self.world.joints().tolist()))
+        self.hand_pub.publish(PoseStamped(header=header, pose=pose_to_msg(self.world.hand_pose())))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Standalone: the arm on a private SimWorld (the `sim` executable shares one with the camera)."""
+    from snare_ros.sim_node import SimNode
+
+    def nodes():
+        world = SimWorld()
+        return [SimNode(world), ArmNode(world)]
+
+    return run(nodes, argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

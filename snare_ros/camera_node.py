@@ -1,0 +1,78 @@
+"""Camera node: the wrist camera's colour, depth, intrinsics and pose, one stamp per frame."""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
+
+from snare_ros import qos
+from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.ros_io import camera_info, numpy_to_image, pose_to_msg
+from snare_ros.sim.camera import CameraSpec
+from snare_ros.sim.world import SimWorld
+
+OPTICAL_FRAME = "wrist_camera_optical_frame"
+WORLD_FRAME = "world"
+
+
+class CameraNode(Node):
+    """Publishes what the wrist camera of a SimWorld sees; a real robot replaces it with its camera driver."""
+
+    def __init__(self, world: SimWorld) -> None:
+        super().__init__("camera")
+        self.world = world
+        rate = declare(self, "rate_hz", 5.0, "Frames per second to render and publish", 0.01, 120.0)
+        default = world.config.camera
+        try:
+            self.spec = CameraSpec(
+                width=declare(self, "width", default.width, "Image width in pixels", 1, 4096),
+                height=declare(self, "height", default.height, "Image height in pixels", 1, 4096),
+                vertical_fov_deg=declare(self, "vertical_fov_deg", default.vertical_fov_deg,
+                                         "Vertical field of view, degrees", 1.0, 170.0),
+                near=declare(self, "near", default.near, "Nearest valid depth, metres", 0.001, 10.0),
+                far=declare(self, "far", default.far, "Farthest valid depth, metres (NaN beyond)", 0.01, 100.0))
+        except ValueError as err:
+            raise ParameterError(str(err)) from err
+        self.publish_segmentation = declare(
+            self, "publish_segmentation", False,
+            "Also publish pybullet's body-id segmentation (ground truth, for evaluation only)")
+        self.color_pub = self.create_publisher(Image, "/wrist_camera/color/image_raw", qos.SENSOR)
+        self.depth_pub = self.create_publisher(Image, "/wrist_camera/depth/image_raw", qos.SENSOR)
+        self.info_pub = self.create_publisher(CameraInfo, "/wrist_camera/color/camera_info", qos.SENSOR)
+        self.pose_pub = self.create_publisher(PoseStamped, "/wrist_camera/pose", qos.SENSOR)
+        self.seg_pub = (self.create_publisher(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
+                        if self.publish_segmentation else None)
+        self.timer = self.create_timer(1.0 / rate, self.publish_frame)
+        self.get_logger().info(f"publishing {self.spec.width}x{self.spec.height} RGB-D at {rate:g} Hz")
+
+    def publish_frame(self) -> None:
+        frame = self.world.capture(self.spec)
+        header = Header(frame_id=OPTICAL_FRAME)
+        header.stamp = self.get_clock().now().to_msg()
+        pose = PoseStamped(header=Header(stamp=header.stamp, frame_id=WORLD_FRAME),
+                           pose=pose_to_msg(frame.camera_pose))
+        self.color_pub.publish(numpy_to_image(frame.rgb, "rgb8", header))
+        self.depth_pub.publish(numpy_to_image(frame.depth, "32FC1", header))
+        self.info_pub.publish(camera_info(self.spec, header))
+        self.pose_pub.publish(pose)
+        if self.seg_pub is not None:
+            self.seg_pub.publish(numpy_to_image(frame.segmentation, "32SC1", header))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Standalone: the camera on a private SimWorld (the `sim` executable shares one with the arm)."""
+    from snare_ros.sim_node import SimNode
+
+    def nodes():
+        world = SimWorld()
+        return [SimNode(world), CameraNode(world)]
+
+    return run(nodes, argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

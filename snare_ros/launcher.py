@@ -1,0 +1,127 @@
+"""Start the pipeline's node processes without ros2 launch (not on PyPI); launch/pipeline.launch.py does
+the same on a ROS install. Each node runs in its own process with its parameter file from config/."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+PIPELINE = ("sim", "segmenter", "grounder")
+MODULES = {"sim": "sim_node", "camera": "camera_node", "arm": "arm_node", "segmenter": "segmenter_node",
+           "grounder": "grounder_node"}
+
+
+def config_dir() -> Path:
+    """config/ of the source checkout when running from one, else the installed share/snare_ros/config."""
+    checkout = Path(__file__).resolve().parent.parent / "config"
+    if checkout.is_dir():
+        return checkout
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("snare_ros")) / "config"
+
+
+def node_env() -> dict[str, str]:
+    """The environment for node processes: shared-memory transport for images, no network discovery."""
+    env = dict(os.environ)
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_dir() / "fastdds.xml"))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("HF_HUB_OFFLINE", "1")
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    process: subprocess.Popen
+    log: Path | None = None
+
+
+@dataclass
+class ProcessGroup:
+    """Node processes started together and stopped together (SIGINT, then SIGKILL after a grace period)."""
+
+    log_dir: Path | None = None
+    processes: list[NodeProcess] = field(default_factory=list)
+
+    def start(self, executable: str, params: dict | None = None, use_config: bool = True) -> NodeProcess:
+        cmd = [sys.executable, "-m", f"snare_ros.{MODULES[executable]}", "--ros-args"]
+        config = config_dir() / f"{executable}.yaml"
+        if use_config and config.exists():
+            cmd += ["--params-file", str(config)]
+        for key, value in (params or {}).items():
+            cmd += ["-p", f"{key}:={_param_text(value)}"]
+        out = None
+        log = None
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            log = self.log_dir / f"{executable}.log"
+            out = log.open("w")
+        proc = subprocess.Popen(cmd, env=node_env(), stdout=out, stderr=subprocess.STDOUT if out else None)
+        node = NodeProcess(executable, proc, log)
+        self.processes.append(node)
+        return node
+
+    def poll_failed(self) -> NodeProcess | None:
+        return next((n for n in self.processes if n.process.poll() is not None), None)
+
+    def stop(self, grace: float = 10.0) -> dict[str, int]:
+        for n in self.processes:
+            if n.process.poll() is None:
+                n.process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + grace
+        for n in self.processes:
+            try:
+                n.process.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                n.process.kill()
+                n.process.wait()
+        return {n.name: n.process.returncode for n in self.processes}
+
+    def __enter__(self) -> ProcessGroup:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.stop()
+
+
+def _param_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_param_text(v) for v in value) + "]"
+    if isinstance(value, str):
+        return value if value else "''"
+    return repr(value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Start snare_ros's node processes (ros2 launch's stand-in).")
+    parser.add_argument("nodes", nargs="*", default=list(PIPELINE), choices=sorted(MODULES),
+                        help="executables to start (default: the whole pipeline)")
+    parser.add_argument("--log-dir", type=Path, help="write each node's output to <log-dir>/<node>.log")
+    args = parser.parse_args(argv)
+    stop = {"now": False}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.update(now=True))
+    with ProcessGroup(args.log_dir) as group:
+        for name in args.nodes:
+            group.start(name)
+        while not stop["now"]:
+            failed = group.poll_failed()
+            if failed is not None:
+                print(f"{failed.name} exited with code {failed.process.returncode}; stopping", file=sys.stderr)
+                return 1
+            time.sleep(0.2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

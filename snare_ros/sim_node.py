@@ -1,0 +1,97 @@
+"""The `sim` executable: one pybullet world shared by the camera and arm nodes, on one executor.
+
+pybullet DIRECT lives inside one process, so the world, the camera driver and the arm driver run
+together here. SimNode owns the simulator itself: its physics clock, the scene on the table and the
+ground truth; CameraNode and ArmNode are the parts a real robot replaces with its drivers.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from snare_ros import qos
+from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.sim.scene import Scene
+from snare_ros.sim.world import PHYSICS_HZ, SimWorld
+
+CLOCK_HZ = 50.0
+MAX_CATCH_UP_STEPS = PHYSICS_HZ // 5
+
+
+class SimNode(Node):
+    """Steps physics on the simulator's own clock and loads scenes given by the scene_file parameter."""
+
+    def __init__(self, world: SimWorld) -> None:
+        super().__init__("sim")
+        self.world = world
+        self.real_time_factor = declare(self, "real_time_factor", 1.0,
+                                        "Simulated seconds per wall second", 0.01, 100.0)
+        scene_file = declare(self, "scene_file", "", "JSON scene to load (empty: a clear table)")
+        self.truth_pub = self.create_publisher(String, "/sim/ground_truth", qos.LATCHED)
+        self.create_service(Trigger, "/sim/reset", self.handle_reset)
+        try:
+            self.load(scene_file)
+        except ValueError as err:
+            raise ParameterError(str(err)) from err
+        self.add_on_set_parameters_callback(self.on_parameters)
+        self.last_tick = time.monotonic()
+        self.create_timer(1.0 / CLOCK_HZ, self.tick)
+
+    def tick(self) -> None:
+        now = time.monotonic()
+        steps = min(MAX_CATCH_UP_STEPS, round((now - self.last_tick) * PHYSICS_HZ * self.real_time_factor))
+        if steps > 0:
+            self.world.step(steps)
+            self.last_tick = now
+
+    def load(self, scene_file: str) -> None:
+        scene = Scene.load(scene_file) if scene_file else Scene()
+        names = self.world.load_scene(scene)
+        self.publish_truth()
+        self.get_logger().info(f"scene {scene_file or '(clear table)'}: {', '.join(names) or 'no objects'}")
+
+    def publish_truth(self) -> None:
+        truth = {"sim_time": self.world.sim_time, "table": self.world.table, "robot": self.world.panda.body,
+                 "objects": self.world.ground_truth()}
+        self.truth_pub.publish(String(data=json.dumps(truth)))
+
+    def on_parameters(self, params) -> SetParametersResult:
+        for param in params:
+            if param.name == "scene_file":
+                try:
+                    self.load(param.value)
+                except ValueError as err:
+                    self.get_logger().error(str(err))
+                    return SetParametersResult(successful=False, reason=str(err))
+            elif param.name == "real_time_factor":
+                self.real_time_factor = param.value
+        return SetParametersResult(successful=True)
+
+    def handle_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
+        self.world.reset()
+        self.publish_truth()
+        response.success, response.message = True, "scene reloaded, camera at the initial vantage point"
+        return response
+
+
+def main(argv: list[str] | None = None) -> int:
+    from snare_ros.arm_node import ArmNode
+    from snare_ros.camera_node import CameraNode
+
+    def nodes():
+        world = SimWorld()
+        return [SimNode(world), ArmNode(world), CameraNode(world)]
+
+    return run(nodes, argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())
