@@ -1,0 +1,108 @@
+"""The sim executable in a real process: camera topics, the vantage-point action, bad parameters."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+from ros_helpers import Probe, ros_context
+from sensor_msgs.msg import CameraInfo, Image
+from snare_msgs.action import MoveToVantage
+
+from snare_ros import qos
+from snare_ros.launcher import ProcessGroup, config_dir, node_env
+from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, pose_to_msg
+from snare_ros.sim.geometry import look_at, spherical_eye
+from snare_ros.sim.world import DEFAULT_VANTAGES, WorldConfig
+
+TOPICS = {"/wrist_camera/color/image_raw": Image, "/wrist_camera/depth/image_raw": Image,
+          "/wrist_camera/color/camera_info": CameraInfo, "/wrist_camera/pose": PoseStamped}
+RED_BOX_TOP = np.array([0.5, -0.08, 0.12])
+
+
+@pytest.fixture(scope="module")
+def sim():
+    yield from ros_context()
+
+
+@pytest.fixture(scope="module")
+def probe(sim, tmp_path_factory):
+    with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
+        group.start("sim", {"scene_file": str(config_dir() / "scenes" / "two_blocks.json"),
+                            "real_time_factor": 4.0, "rate_hz": 5.0})
+        p = Probe()
+        for topic, msg_type in TOPICS.items():
+            p.subscribe(msg_type, topic, qos.SENSOR)
+        p.moves = ActionClient(p.node, MoveToVantage, "/arm/move_to_vantage")
+        p.spin_until(lambda: all(len(p.inbox[t]) >= 3 for t in TOPICS), 60, "three frames on every camera topic")
+        yield p
+        p.close()
+
+
+def move(probe, vantage="", camera_pose=None):
+    assert probe.moves.wait_for_server(timeout_sec=10)
+    goal = MoveToVantage.Goal(vantage=vantage)
+    if camera_pose is not None:
+        goal.camera_pose = pose_to_msg(camera_pose)
+    handle = probe.wait_future(probe.moves.send_goal_async(goal), 10, "goal acceptance")
+    return probe.wait_future(handle.get_result_async(), 60, f"the move to {vantage or 'a pose'}")
+
+
+def test_colour_depth_info_and_pose_share_stamps(probe):
+    stamps = [{(m.header.stamp.sec, m.header.stamp.nanosec) for m in probe.inbox[t]} for t in TOPICS]
+    assert len(set.intersection(*stamps)) >= 2
+    info = probe.inbox["/wrist_camera/color/camera_info"][-1]
+    assert (info.width, info.height) == (640, 480)
+    assert probe.inbox["/wrist_camera/color/image_raw"][-1].encoding == "rgb8"
+    assert probe.inbox["/wrist_camera/depth/image_raw"][-1].encoding == "32FC1"
+
+
+def test_depth_at_a_known_object_matches_geometry(probe):
+    result = move(probe, "top")
+    assert result.status == 4 and result.result.success  # GoalStatus.STATUS_SUCCEEDED
+    n = len(probe.inbox["/wrist_camera/pose"])
+    probe.spin_until(lambda: len(probe.inbox["/wrist_camera/pose"]) > n + 2, 30, "frames after the move")
+    depth_msg = probe.inbox["/wrist_camera/depth/image_raw"][-1]
+    stamp = depth_msg.header.stamp
+    pose_msg = next(m for m in probe.inbox["/wrist_camera/pose"] if m.header.stamp == stamp)
+    info = next(m for m in probe.inbox["/wrist_camera/color/camera_info"] if m.header.stamp == stamp)
+    pose = msg_to_pose(pose_msg.pose)
+    in_camera = pose.rotation.T @ (RED_BOX_TOP - pose.position)
+    u, v, _ = intrinsics_from_info(info) @ (in_camera / in_camera[2])
+    depth = image_to_numpy(depth_msg)
+    assert abs(float(depth[int(v), int(u)]) - in_camera[2]) < 0.01
+
+
+@pytest.mark.parametrize("name", list(DEFAULT_VANTAGES))
+def test_the_arm_reaches_each_named_vantage(probe, name):
+    response = move(probe, name)
+    assert response.result.success, response.result.message
+    centre = WorldConfig().workspace_centre
+    v = DEFAULT_VANTAGES[name]
+    goal = look_at(spherical_eye(centre, v.azimuth_deg, v.elevation_deg, v.distance), centre)
+    pos_err, orn_err = msg_to_pose(response.result.camera_pose).distance_to(goal)
+    assert pos_err < 0.01 and orn_err < 2.0
+
+
+def test_unreachable_goals_abort_with_a_message_and_the_arm_stays_usable(probe):
+    far = move(probe, camera_pose=look_at((1.9, 0.0, 0.4), (2.5, 0.0, 0.0)))
+    assert far.status == 6 and not far.result.success  # GoalStatus.STATUS_ABORTED
+    assert "inverse kinematics" in far.result.message
+    unknown = move(probe, "behind_the_moon")
+    assert unknown.status == 6 and "unknown vantage point" in unknown.result.message
+    assert move(probe, "initial").result.success
+
+
+@pytest.mark.parametrize("module,arg,message", [
+    ("camera_node", "rate_hz:=-2.0", "rate_hz"),
+    ("camera_node", "width:=0", "width"),
+    ("camera_node", "height:=0", "height"),
+    ("arm_node", "initial_vantage:=nowhere", "unknown vantage point 'nowhere'"),
+])
+def test_bad_parameters_give_a_clear_error_not_a_traceback(module, arg, message):
+    done = subprocess.run([sys.executable, "-m", f"snare_ros.{module}", "--ros-args", "-p", arg],
+                          env=node_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert message in done.stderr and "Traceback" not in done.stderr
