@@ -5,6 +5,7 @@ no generic top-level module name (sim, models) lands in site-packages.
 """
 
 from glob import glob
+from pathlib import Path
 
 from setuptools import setup
 
@@ -39,7 +40,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*")),
+        (f"share/{PACKAGE}/config", [f for f in glob("config/*") if Path(f).is_file()]),
+        (f"share/{PACKAGE}/config/scenes", glob("config/scenes/*.json")),
+        (f"share/{PACKAGE}/config/models", glob("config/models/*")),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     install_requires=["setuptools"],

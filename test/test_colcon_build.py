@@ -1,0 +1,68 @@
+"""What a ROS user gets: `colcon build` of both packages, and the executables `ros2 run` would start."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+VENV = Path(sys.prefix)
+EXECUTABLES = ["sim", "camera", "arm"]
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory):
+    """A colcon workspace with a clean copy of this repository in src/, built as the README says."""
+    ws = tmp_path_factory.mktemp("ws")
+    src = ws / "src" / "snare_ros"
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=REPO,
+                           check=True, capture_output=True, text=True).stdout.split("\0")
+    for name in filter(None, files):
+        if (REPO / name).is_file():
+            (src / name).parent.mkdir(parents=True, exist_ok=True)
+            (src / name).write_bytes((REPO / name).read_bytes())
+    env = {**os.environ, "PATH": f"{VENV / 'bin'}:{os.environ['PATH']}", "CMAKE_PREFIX_PATH": str(VENV),
+           "AMENT_PREFIX_PATH": str(VENV)}
+    build = subprocess.run(["colcon", "build", "--base-paths", "src/snare_ros", "src/snare_ros/msg_defs",
+                            "--cmake-args", "-DBUILD_TESTING=OFF"], cwd=ws, env=env, capture_output=True,
+                           text=True, timeout=600)
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    return ws, env
+
+
+def test_colcon_finds_and_builds_both_packages(workspace):
+    ws, env = workspace
+    listed = subprocess.run(["colcon", "list", "--names-only", "--base-paths", "src/snare_ros",
+                             "src/snare_ros/msg_defs"], cwd=ws, env=env, capture_output=True, text=True)
+    assert sorted(listed.stdout.split()) == ["snare_msgs", "snare_ros"]
+    assert (ws / "install/snare_ros/share/ament_index/resource_index/packages/snare_ros").exists()
+    assert (ws / "install/snare_ros/share/snare_ros/launch/pipeline.launch.py").exists()
+    assert list((ws / "install/snare_msgs").rglob("snare_msgs/msg/_grounding_result.py"))
+
+
+@pytest.mark.parametrize("executable", EXECUTABLES)
+def test_each_executable_starts_as_ros2_run_would(workspace, executable):
+    ws, env = workspace
+    exe = ws / "install/snare_ros/lib/snare_ros" / executable
+    assert exe.is_file() and os.access(exe, os.X_OK)
+    script = f"source install/setup.bash && exec {exe}"
+    proc = subprocess.Popen(["bash", "-c", script], cwd=ws, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    time.sleep(6)
+    assert proc.poll() is None, proc.stdout.read()
+    os.killpg(proc.pid, signal.SIGINT)
+    out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 0, out
+    assert f"{ws}/install/snare_ros" in _imported_from(ws, env)
+
+
+def _imported_from(ws: Path, env: dict) -> str:
+    """Where the sourced workspace imports snare_ros from (the install space, not the venv's editable copy)."""
+    done = subprocess.run(["bash", "-c", "source install/setup.bash && python3 -c "
+                           "'import snare_ros.sim_node as m; print(m.__file__)'"], cwd=ws, env=env,
+                          capture_output=True, text=True)
+    return done.stdout
