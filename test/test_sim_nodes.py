@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
-from ros_helpers import Probe, ros_context
 from sensor_msgs.msg import CameraInfo, Image
 from snare_msgs.action import MoveToVantage
 
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
+from snare_ros.probe import Probe
 from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, pose_to_msg
 from snare_ros.sim.geometry import look_at, spherical_eye
 from snare_ros.sim.world import DEFAULT_VANTAGES, WorldConfig
@@ -23,12 +23,7 @@ RED_BOX_TOP = np.array([0.5, -0.08, 0.12])
 
 
 @pytest.fixture(scope="module")
-def sim():
-    yield from ros_context()
-
-
-@pytest.fixture(scope="module")
-def probe(sim, tmp_path_factory):
+def probe(ros, tmp_path_factory):
     with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
         group.start("sim", {"scene_file": str(config_dir() / "scenes" / "two_blocks.json"),
                             "real_time_factor": 4.0, "rate_hz": 5.0})

@@ -1,11 +1,10 @@
-"""Shared pieces of the integration tests: a probe node in the test process, waiting helpers."""
+"""A node inside a script (tests, the demo, benchmarks) that subscribes, calls and waits, spinning itself."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
 
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -38,12 +37,3 @@ class Probe:
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
-
-
-def ros_context():
-    """Generator body for a module-scoped fixture that owns rclpy in the test process."""
-    rclpy.init()
-    try:
-        yield
-    finally:
-        rclpy.shutdown()
