@@ -1,0 +1,97 @@
+"""Random tabletop scenes and ground-truth comparisons, shared by the tests and the benchmark."""
+
+from __future__ import annotations
+
+import colorsys
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from snare_ros.sim.camera import Frame
+from snare_ros.sim.scene import SHAPES, Scene, SceneObject
+
+from .geometry import valid_depth, world_points
+
+# Where the objects are placed: around the workspace centre, in view from every named vantage.
+AREA_X = (0.40, 0.60)
+AREA_Y = (-0.12, 0.12)
+GAP_M = 0.02  # between the bounding circles of objects that do not touch
+TOUCH_GAP_M = 0.001
+MIN_TOUCHING_HUE_STEP = 0.15  # touching objects differ this much in hue (0..1), else colour cannot split them
+
+
+def _size(rng: np.random.Generator, shape: str) -> tuple[float, float, float]:
+    if shape == "sphere":
+        return (float(rng.uniform(0.035, 0.07)),) * 3
+    width = float(rng.uniform(0.03, 0.08))
+    depth = width if shape == "cylinder" else float(rng.uniform(0.03, 0.08))
+    return width, depth, float(rng.uniform(0.03, 0.15))
+
+
+def _colour(rng: np.random.Generator, hue: float) -> tuple[float, float, float]:
+    return tuple(float(c) for c in colorsys.hsv_to_rgb(hue % 1.0, rng.uniform(0.5, 1.0), rng.uniform(0.35, 1.0)))
+
+
+def _radius(obj: SceneObject) -> float:
+    return float(np.hypot(obj.size[0], obj.size[1]) / 2)
+
+
+def random_scene(rng: np.random.Generator, count: int, touching: bool) -> Scene:
+    """count primitives of random shape, size and colour at random poses, no two overlapping.
+
+    With touching, the first two stand face to face (box faces, or tangent curved sides) with
+    a millimetre between them, turned alike.
+    """
+    hues = rng.uniform(0, 1, size=count)
+    if touching:
+        hues[1] = hues[0] + rng.uniform(MIN_TOUCHING_HUE_STEP, 1 - MIN_TOUCHING_HUE_STEP)
+    objects: list[SceneObject] = []
+    while len(objects) < count:
+        index = len(objects)
+        shape = SHAPES[int(rng.integers(len(SHAPES)))]
+        size, yaw = _size(rng, shape), float(rng.uniform(-np.pi, np.pi))
+        partner = touching and index == 1
+        if partner:
+            first = objects[0]
+            reach = first.size[0] / 2 + size[0] / 2 + TOUCH_GAP_M
+            x, y, yaw = first.x + reach * np.cos(first.yaw), first.y + reach * np.sin(first.yaw), first.yaw
+        else:
+            x, y = rng.uniform(*AREA_X), rng.uniform(*AREA_Y)
+        candidate = SceneObject(f"object_{index}", float(x), float(y), yaw, shape, size, _colour(rng, hues[index]))
+        if partner or all(np.hypot(candidate.x - o.x, candidate.y - o.y) >= _radius(candidate) + _radius(o) + GAP_M
+                          for o in objects):
+            objects.append(candidate)
+    return Scene(tuple(objects))
+
+
+@dataclass(frozen=True)
+class TruthObject:
+    body: int
+    mask: np.ndarray
+    centroid: np.ndarray  # mean of the visible points (the mask's pixels with depth)
+
+
+def visible_truth(frame: Frame, intrinsics: np.ndarray, bodies: list[int], min_pixels: int) -> list[TruthObject]:
+    """The objects of bodies that the frame shows with at least min_pixels pixels."""
+    points = world_points(frame.depth, intrinsics, frame.camera_pose)
+    valid = valid_depth(frame.depth, 0.0, np.inf)
+    truth = []
+    for body in bodies:
+        mask = frame.segmentation == body
+        if mask.sum() >= min_pixels and (mask & valid).any():
+            truth.append(TruthObject(body, mask, points[mask & valid].mean(axis=0).astype(float)))
+    return truth
+
+
+def match_masks(predicted: list[np.ndarray], truth: list[np.ndarray]) -> list[tuple[int, int, float]]:
+    """(predicted index, truth index, IoU) pairs of the assignment with the largest total IoU (IoU > 0)."""
+    if not predicted or not truth:
+        return []
+    iou = np.zeros((len(predicted), len(truth)))
+    for i, p in enumerate(predicted):
+        for j, t in enumerate(truth):
+            union = (p | t).sum()
+            iou[i, j] = (p & t).sum() / union if union else 0.0
+    rows, cols = linear_sum_assignment(-iou)
+    return [(int(r), int(c), float(iou[r, c])) for r, c in zip(rows, cols, strict=True) if iou[r, c] > 0]

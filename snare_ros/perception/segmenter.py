@@ -1,0 +1,140 @@
+"""One RGB-D view in, the objects on the table out: masks, crops and world-frame boxes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
+from snare_ros.sim.geometry import Pose
+
+from .geometry import valid_depth, world_points
+from .instances import SplitConfig, split_instances
+from .table import TablePlane, fit_table_plane
+
+# Every how many pixels (in x and y) the table fit samples the depth image.
+PLANE_SAMPLE_STRIDE = 4
+
+
+@dataclass(frozen=True)
+class SegmenterConfig:
+    min_depth_m: float = 0.05
+    max_depth_m: float = 2.5
+    plane_inlier_m: float = 0.005
+    plane_iterations: int = 150
+    max_table_tilt_deg: float = 25.0
+    min_table_fraction: float = 0.05  # of the sampled valid pixels that must lie on the table plane
+    min_height_m: float = 0.003  # above the table: lower is table
+    max_height_m: float = 0.30  # above the table: higher is not an object on it (the gripper)
+    table_margin_m: float = 0.02  # how far past the visible table edge an object may still stand
+    crop_size: int = DEFAULT_CROP_SIZE
+    split: SplitConfig = field(default_factory=SplitConfig)
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One object in one view. box is (x, y, width, height) in pixels; points are in the world frame."""
+
+    mask: np.ndarray
+    box: tuple[int, int, int, int]
+    crop: np.ndarray
+    centroid: np.ndarray  # mean of the visible points
+    lower: np.ndarray  # corners of the axis-aligned box of the visible points
+    upper: np.ndarray
+    truncated: bool
+
+    @property
+    def extent(self) -> np.ndarray:
+        return self.upper - self.lower
+
+    @property
+    def anchor(self) -> np.ndarray:
+        """Middle of the box's top: stays put between views, where the centroid follows the visible side
+        and the box's bottom hides from high views."""
+        return np.array([(self.lower[0] + self.upper[0]) / 2, (self.lower[1] + self.upper[1]) / 2, self.upper[2]])
+
+    @property
+    def pixel_count(self) -> int:
+        return int(self.mask.sum())
+
+
+@dataclass(frozen=True)
+class ViewSegmentation:
+    detections: list[Detection]
+    table: TablePlane | None  # None when no table was found (then there are no detections)
+
+
+class Segmenter:
+    """Library segmentation, no ROS: the node and the benchmark both call segment()."""
+
+    def __init__(self, config: SegmenterConfig | None = None, seed: int = 0) -> None:
+        self.config = config or SegmenterConfig()
+        self.rng = np.random.default_rng(seed)
+
+    def segment(self, rgb: np.ndarray, depth: np.ndarray, intrinsics: np.ndarray, camera_pose: Pose,
+                body_ids: np.ndarray | None = None) -> ViewSegmentation:
+        """Objects in the view; with body_ids (pybullet's segmentation buffer) instances are ground truth."""
+        check_frame(rgb, depth, body_ids)
+        cfg = self.config
+        valid = valid_depth(depth, cfg.min_depth_m, cfg.max_depth_m)
+        points = world_points(np.where(valid, depth, np.nan), intrinsics, camera_pose)
+        table = self._fit_table(points, valid)
+        if table is None:
+            return ViewSegmentation([], None)
+        with np.errstate(invalid="ignore"):
+            height = table.height(points)
+            candidate = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
+        masks = (ground_truth_masks(body_ids, candidate, cfg.split.min_pixels) if body_ids is not None
+                 else split_instances(candidate, depth, rgb, cfg.split))
+        detections = [self._detection(rgb, points, mask) for mask in masks]
+        return ViewSegmentation([d for d in detections
+                                 if d is not None and table.contains(d.anchor, cfg.table_margin_m)], table)
+
+    def _fit_table(self, points: np.ndarray, valid: np.ndarray) -> TablePlane | None:
+        cfg = self.config
+        grid = (slice(None, None, PLANE_SAMPLE_STRIDE),) * 2
+        sampled = points[grid][valid[grid]]
+        return fit_table_plane(sampled, cfg.plane_inlier_m, cfg.plane_iterations, cfg.max_table_tilt_deg,
+                               cfg.min_table_fraction, self.rng)
+
+    def _detection(self, rgb: np.ndarray, points: np.ndarray, mask: np.ndarray) -> Detection | None:
+        object_points = points[mask]
+        object_points = object_points[np.isfinite(object_points).all(axis=1)]
+        if len(object_points) == 0:
+            return None
+        ys, xs = np.nonzero(mask)
+        height, width = mask.shape
+        return Detection(
+            mask=mask,
+            box=(int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)),
+            crop=square_crop(rgb, mask, self.config.crop_size),
+            centroid=object_points.mean(axis=0).astype(float),
+            lower=object_points.min(axis=0).astype(float),
+            upper=object_points.max(axis=0).astype(float),
+            truncated=bool(xs.min() == 0 or ys.min() == 0 or xs.max() == width - 1 or ys.max() == height - 1),
+        )
+
+
+def check_frame(rgb: np.ndarray, depth: np.ndarray, body_ids: np.ndarray | None = None) -> None:
+    """ValueError with the reason when the images cannot belong to one frame."""
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"colour image has shape {rgb.shape}, expected HxWx3")
+    if depth.ndim != 2 or depth.shape != rgb.shape[:2]:
+        raise ValueError(f"depth image is {depth.shape[::-1]} but colour is {rgb.shape[1::-1]} (width, height)")
+    if body_ids is not None and body_ids.shape != depth.shape:
+        raise ValueError(f"segmentation image is {body_ids.shape[::-1]} but colour is {rgb.shape[1::-1]}")
+
+
+def ground_truth_masks(body_ids: np.ndarray, candidate: np.ndarray, min_pixels: int) -> list[np.ndarray]:
+    """Whole body masks of the bodies that stand on the table: most of their pixels are candidates.
+
+    The table (at height 0), the gripper (too high) and the background fail that test, so the node
+    needs no list of body ids.
+    """
+    masks = []
+    for body in np.unique(body_ids):
+        mask = body_ids == body
+        if body >= 0 and mask.sum() >= min_pixels and candidate[mask].mean() > 0.5:
+            masks.append(mask)
+    return sorted(masks, key=lambda m: -int(m.sum()))
