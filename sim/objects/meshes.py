@@ -1,0 +1,73 @@
+"""Mesh primitives in the object frame (metres, z up), built with trimesh."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+ROUND_SECTIONS = 32
+
+
+def box(size: tuple[float, float, float], center: tuple[float, float, float]) -> trimesh.Trimesh:
+    mesh = trimesh.creation.box(extents=size)
+    mesh.apply_translation(center)
+    return mesh
+
+
+def cylinder(radius: float, height: float, center: tuple[float, float, float], axis: str = "z",
+             sections: int = 20) -> trimesh.Trimesh:
+    mesh = trimesh.creation.cylinder(radius=radius, height=height, sections=sections)
+    if axis != "z":
+        turn = {"x": ([0, 1, 0], np.pi / 2), "y": ([1, 0, 0], np.pi / 2)}[axis]
+        mesh.apply_transform(trimesh.transformations.rotation_matrix(turn[1], turn[0]))
+    mesh.apply_translation(center)
+    return mesh
+
+
+def sphere(radius: float, center: tuple[float, float, float]) -> trimesh.Trimesh:
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=radius)
+    mesh.apply_translation(center)
+    return mesh
+
+
+def lathe(profile: list[tuple[float, float]], square: bool = False) -> trimesh.Trimesh:
+    """Surface of revolution of (radius, z) points about z; square=True gives a square cross-section
+    whose half-side is the radius (sides facing +-x and +-y)."""
+    points = np.asarray(profile, float)
+    if square:
+        points = points * [np.sqrt(2), 1]
+        mesh = trimesh.creation.revolve(points, sections=4)
+        mesh.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 4, [0, 0, 1]))
+        return mesh
+    return trimesh.creation.revolve(points, sections=ROUND_SECTIONS)
+
+
+def ring(radius: float, z: float, height: float, thickness: float = 0.002, square: bool = False) -> trimesh.Trimesh:
+    """A band around a body of the given radius at height z (a stripe)."""
+    r0, r1 = radius, radius + thickness
+    return lathe([(r0, z), (r1, z), (r1, z + height), (r0, z + height), (r0, z)], square=square)
+
+
+def loop_handle(major: float, minor: float, center: tuple[float, float, float], normal: str) -> trimesh.Trimesh:
+    """A torus (a handle loop) whose ring plane has the given normal axis ("x" or "y")."""
+    mesh = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=24, minor_sections=8)
+    axis = [0, 1, 0] if normal == "x" else [1, 0, 0]
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, axis))
+    mesh.apply_translation(center)
+    return mesh
+
+
+def tilted_cylinder(radius: float, start: tuple[float, float, float], end: tuple[float, float, float]
+                    ) -> trimesh.Trimesh:
+    """A cylinder from start to end (spouts, angled poles)."""
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    return trimesh.creation.cylinder(radius=radius, segment=np.stack([a, b]), sections=12)
+
+
+def keep_side(mesh: trimesh.Trimesh, normal: tuple[float, float, float], origin: tuple[float, float, float]
+              ) -> trimesh.Trimesh:
+    """The faces whose centres lie on the normal's side of the plane (cuts a torus into a handle)."""
+    side = (mesh.triangles_center - np.asarray(origin)) @ np.asarray(normal, float) > 0
+    kept = trimesh.Trimesh(mesh.vertices, mesh.faces[side], process=False)
+    kept.remove_unreferenced_vertices()
+    return kept

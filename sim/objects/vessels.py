@@ -1,0 +1,180 @@
+"""Round (or square) containers made on a lathe: mugs, bottles, buckets, vases and the like.
+
+View-dependent features: the handle sits on the +y side and the spout on -y (hidden from some
+views by the body), the label faces the front (+x) only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from . import meshes
+from .builder import Builder
+
+PROFILE_WORDS = {
+    "straight": ("cylindrical", "straight"),
+    "tapered": ("tapered", "narrow at the top"),
+    "flared": ("flared", "wide at the top"),
+    "bulged": ("round", "bulging"),
+}
+
+
+@dataclass(frozen=True)
+class VesselRecipe:
+    height: tuple[float, float]
+    radius: tuple[float, float]
+    profiles: tuple[str, ...] = ("straight", "tapered", "flared", "bulged")
+    square: float = 0.0
+    side_handle: float = 0.0
+    two_handles: float = 0.0
+    bail_handle: float = 0.0
+    lid: float = 0.0
+    spout: float = 0.0
+    long_spout: bool = False
+    neck: bool = False
+    label: float = 0.3
+    stripe: float = 0.3
+    pedal: float = 0.0
+    saucer: float = 0.0
+
+
+RECIPES: dict[str, VesselRecipe] = {
+    "mug": VesselRecipe((0.07, 0.11), (0.03, 0.045), side_handle=0.85, label=0.4),
+    "cup": VesselRecipe((0.05, 0.09), (0.03, 0.045), ("straight", "tapered", "flared"), side_handle=0.25,
+                        saucer=0.35),
+    "teapot": VesselRecipe((0.08, 0.12), (0.045, 0.06), ("bulged", "straight"), side_handle=1.0, lid=1.0,
+                           spout=1.0),
+    "kettle": VesselRecipe((0.1, 0.16), (0.045, 0.06), ("straight", "tapered"), side_handle=0.6,
+                           bail_handle=0.4, lid=0.9, spout=0.8),
+    "pitcher": VesselRecipe((0.12, 0.18), (0.035, 0.05), ("straight", "bulged", "tapered"), side_handle=0.9,
+                            spout=0.7),
+    "watering_can": VesselRecipe((0.09, 0.14), (0.04, 0.055), ("straight", "tapered"), bail_handle=0.8,
+                                 side_handle=0.2, spout=1.0, long_spout=True, square=0.2),
+    "jar": VesselRecipe((0.07, 0.14), (0.035, 0.055), ("straight", "bulged"), lid=0.85, label=0.6),
+    "vase": VesselRecipe((0.14, 0.24), (0.035, 0.06), ("bulged", "flared", "tapered"), two_handles=0.25,
+                         neck=True, stripe=0.5, label=0.0, square=0.15),
+    "bowl": VesselRecipe((0.035, 0.06), (0.055, 0.075), ("flared", "bulged"), stripe=0.4, label=0.0),
+    "bucket": VesselRecipe((0.09, 0.14), (0.045, 0.065), ("flared", "straight"), bail_handle=0.8, label=0.3),
+    "pot": VesselRecipe((0.06, 0.1), (0.05, 0.07), ("straight",), two_handles=0.7, side_handle=0.2, lid=0.6,
+                        label=0.0),
+    "can": VesselRecipe((0.08, 0.13), (0.028, 0.04), ("straight",), lid=1.0, label=0.7, stripe=0.4),
+    "bottle": VesselRecipe((0.15, 0.24), (0.025, 0.04), ("straight", "bulged"), lid=1.0, neck=True,
+                           label=0.6, square=0.15),
+    "trash_can": VesselRecipe((0.12, 0.2), (0.045, 0.065), ("straight", "flared"), square=0.4, lid=0.5,
+                              pedal=0.35, label=0.2),
+    "flowerpot": VesselRecipe((0.07, 0.12), (0.045, 0.065), ("flared",), stripe=0.5, saucer=0.5, label=0.1,
+                              square=0.2),
+}
+
+
+def radius_profile(kind: str, radius: float, height: float, neck: bool, b: Builder) -> list[tuple[float, float]]:
+    """Outer (radius, z) points from the bottom to the rim."""
+    zs = np.linspace(0.0, 1.0, 9)
+    if kind == "straight":
+        rs = np.ones_like(zs)
+    elif kind == "tapered":
+        rs = 1.0 - b.uniform(0.25, 0.45) * zs
+    elif kind == "flared":
+        rs = 0.65 + b.uniform(0.3, 0.5) * zs
+    else:
+        rs = 0.7 + 0.45 * np.sin(np.pi * np.clip(zs * 1.1, 0, 1))
+    if neck:
+        neck_from = b.uniform(0.6, 0.75)
+        neck_radius = b.uniform(0.3, 0.45)
+        rs = np.where(zs > neck_from, neck_radius + (rs - neck_radius) * np.cos(
+            np.pi / 2 * np.clip((zs - neck_from) / 0.2, 0, 1)), rs)
+    return [(float(r * radius), float(z * height)) for r, z in zip(rs, zs, strict=True)]
+
+
+def radius_at(profile: list[tuple[float, float]], z: float) -> float:
+    rs, zs = np.asarray(profile).T
+    return float(np.interp(z, zs, rs))
+
+
+def build_vessel(b: Builder, recipe: VesselRecipe) -> None:
+    height = b.uniform(*recipe.height)
+    radius = b.uniform(*recipe.radius)
+    kind = b.pick(recipe.profiles)
+    square = b.chance(recipe.square)
+    outer = radius_profile(kind, radius, height, recipe.neck, b)
+    wall = 0.003
+    inner = [(max(r - wall, 0.001), max(z, wall * 2)) for r, z in reversed(outer)]
+    closed = b.chance(recipe.lid)
+    body = [(0.0, 0.0)] + outer + ([(0.0, height)] if closed else inner + [(0.0, wall * 2)])
+    b.add("body", meshes.lathe(body, square=square), counted=False, flat_shaded=square)
+    b.shape.update(("square", "boxy") if square else ("round",))
+    b.shape.update(PROFILE_WORDS[kind])
+    if height > 2.2 * radius:
+        b.shape.add("tall")
+    elif height < 1.3 * radius:
+        b.shape.update(("short", "squat"))
+    rim = outer[-1][0]
+    if closed:
+        lid_h = b.uniform(0.006, 0.014)
+        b.add("lid", meshes.cylinder(rim * 1.04, lid_h, (0, 0, height + lid_h / 2), sections=24),
+              b.accent(0.3), flat_shaded=False)
+        if b.chance(0.5) and not recipe.neck:
+            b.add("knob", meshes.sphere(rim * 0.2, (0, 0, height + lid_h + rim * 0.1)), b.accent(0.5))
+    add_handles(b, recipe, outer, height, rim)
+    if b.chance(recipe.spout):
+        z0 = height * 0.35
+        r0 = radius_at(outer, z0)
+        length = height * (0.9 if recipe.long_spout else 0.45)
+        end = (0.0, -(r0 + length * 0.7), z0 + length * 0.7)
+        b.add("spout", meshes.tilted_cylinder(radius * (0.12 if recipe.long_spout else 0.16),
+                                              (0.0, -r0 * 0.8, z0), end), b.accent(0.7))
+    if b.chance(recipe.label):
+        add_label(b, outer, height, square)
+    if b.chance(recipe.stripe):
+        z = b.uniform(0.45, 0.75) * height
+        band = height * b.uniform(0.06, 0.12)
+        b.add("stripe", meshes.ring(radius_at(outer, z + band / 2), z, band, square=square),
+              b.color(differ_from=(b.body_color,)), flat_shaded=square)
+    if b.chance(recipe.pedal):
+        r0 = radius_at(outer, 0.01)
+        b.add("pedal", meshes.box((0.025, 0.035, 0.008), (r0 + 0.01, 0.0, 0.006)), b.accent(0.2))
+    if b.chance(recipe.saucer):
+        b.add("saucer", meshes.cylinder(outer[0][0] * 1.9, 0.005, (0, 0, -0.0025), sections=28),
+              b.accent(0.6), flat_shaded=False)
+
+
+def add_handles(b: Builder, recipe: VesselRecipe, outer: list[tuple[float, float]], height: float,
+                rim: float) -> None:
+    if b.chance(recipe.bail_handle):
+        arc = meshes.loop_handle(rim * 0.95, 0.003, (0, 0, height), normal="x")
+        b.add("handle", meshes.keep_side(arc, [0, 0, 1], [0, 0, height + 0.002]),
+              b.accent(0.4))
+        b.shape.add("arched handle")
+        return
+    if b.chance(recipe.two_handles):
+        for side in (1, -1):
+            b.add("handle", side_loop(outer, height, side, 0.18), b.accent(0.8))
+        return
+    if b.chance(recipe.side_handle):
+        b.add("handle", side_loop(outer, height, 1, b.uniform(0.22, 0.36)), b.accent(0.7))
+
+
+def side_loop(outer: list[tuple[float, float]], height: float, side: int, size: float) -> trimesh.Trimesh:
+    """A C-shaped handle on the +y (side=1) or -y side, cut where it enters the body."""
+    zc = height * 0.55
+    r = radius_at(outer, zc)
+    major = min(height * size, 0.8 * r)
+    loop = meshes.loop_handle(major, max(0.0025, major * 0.14), (0, side * (r + major * 0.55), zc), normal="x")
+    return meshes.keep_side(loop, [0, side, 0], [0, side * (r - 0.001), 0])
+
+
+def add_label(b: Builder, outer: list[tuple[float, float]], height: float, square: bool) -> None:
+    """A patch of another colour on the front (+x) face only."""
+    z0, z1 = sorted((b.uniform(0.25, 0.4) * height, b.uniform(0.55, 0.7) * height))
+    r = radius_at(outer, (z0 + z1) / 2)
+    color = b.color(differ_from=(b.body_color,))
+    if square:
+        b.add("label", meshes.box((0.003, r * 1.2, z1 - z0), (r + 0.0015, 0, (z0 + z1) / 2)), color)
+        return
+    sheet = trimesh.creation.revolve(np.array([(r, z0), (r + 0.002, z0), (r + 0.002, z1), (r, z1), (r, z0)]),
+                                     angle=np.radians(80), sections=10)
+    sheet.apply_transform(trimesh.transformations.rotation_matrix(np.radians(-40), [0, 0, 1]))
+    b.add("label", sheet, color, flat_shaded=False)

@@ -1,0 +1,305 @@
+"""Referring expressions built from claims that are checked against both objects' attributes.
+
+An expression is a few claims about the referent (its colour, a part, a count, a shape word, a
+comparison with the other object) put into words. Every claim is true of the referent, and at least
+one is false of the distractor, so the expression is discriminative by construction; a claim about
+a part is made only if some view shows that part (all of them, for a count).
+
+facts: an object's attributes plus "category", "visible" (role -> views showing some of its parts)
+and "countable" (role -> views showing all of them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from snare_ros.sim.objects import COLOR_SYNONYMS
+
+from .language import (
+    COMPARATIVES,
+    COUNTABLE,
+    GENERIC_NOUNS,
+    NOUNS,
+    NUMBER_WORDS,
+    PART_COMPARATIVES,
+    PARTS,
+    SHAPE_PHRASES,
+)
+
+SIZE_RATIO = 1.2
+PART_SIZE_RATIO = 1.3
+COLOR_KINDS = frozenset({"color", "not_color", "mono", "also_color", "part_color"})
+WEIGHTS = {
+    True: {"color": 4.0, "part_color": 2.0, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
+           "count": 0.6, "lacks": 0.3, "shape": 0.8, "bigger": 0.5, "part_bigger": 0.2, "noun": 1.0},
+    False: {"has": 2.0, "count": 2.0, "lacks": 0.8, "shape": 2.0, "bigger": 1.5, "part_bigger": 0.8, "noun": 1.0},
+}
+MISSPELLING_RATE = 0.03
+SIZE_WORDS = frozenset({"tall", "short", "low", "narrow", "wide", "flat", "thin", "squat"})
+
+
+@dataclass(frozen=True)
+class Claim:
+    """kind is one of noun, color, not_color, mono, also_color, part_color, has, lacks, count, shape,
+    bigger (value = dimension), part_bigger; direction +1/-1 for comparisons."""
+
+    kind: str
+    value: str = ""
+    role: str = ""
+    number: int = 0
+    direction: int = 0
+
+    def holds(self, obj: dict, other: dict) -> bool:
+        """Is the claim true of obj, with other the object it is told apart from?"""
+        parts = obj["parts"]
+        if self.kind == "noun":
+            return self.value in NOUNS[obj["category"]]
+        if self.kind == "color":
+            return obj["color"] == self.value
+        if self.kind == "not_color":
+            return obj["color"] != self.value
+        if self.kind == "mono":
+            return obj["colors"] == [self.value]
+        if self.kind == "also_color":
+            return self.value in obj["colors"] and obj["color"] != self.value
+        if self.kind == "part_color":
+            return obj["part_colors"].get(self.role) == self.value
+        if self.kind == "has":
+            return parts.get(self.role, 0) > 0
+        if self.kind == "lacks":
+            return parts.get(self.role, 0) == 0
+        if self.kind == "count":
+            return parts.get(self.role, 0) == self.number
+        if self.kind == "shape":
+            return self.value in obj["shape"]
+        if self.kind == "bigger":
+            return larger(obj[self.value], other[self.value], self.direction, SIZE_RATIO)
+        if self.kind == "part_bigger":
+            mine, theirs = obj["part_sizes"].get(self.role), other["part_sizes"].get(self.role)
+            return mine is not None and theirs is not None and larger(mine, theirs, self.direction, PART_SIZE_RATIO)
+        raise ValueError(f"unknown claim kind {self.kind!r}")
+
+
+def larger(mine: float, theirs: float, direction: int, ratio: float) -> bool:
+    return mine > theirs * ratio if direction > 0 else mine * ratio < theirs
+
+
+@dataclass(frozen=True)
+class Expression:
+    text: str
+    visual: bool
+    claims: tuple[Claim, ...]
+
+
+def discriminative(claims: tuple[Claim, ...], referent: dict, distractor: dict) -> bool:
+    return all(c.holds(referent, distractor) for c in claims) and \
+        not all(c.holds(distractor, referent) for c in claims)
+
+
+def candidate_claims(referent: dict, distractor: dict, visual: bool) -> list[Claim]:
+    """Every claim true of the referent that a person could check by looking (or, blindfolded, touching)."""
+    claims = [Claim("noun", w) for w in NOUNS[referent["category"]]]
+    for role, n in referent["parts"].items():
+        if not referent["visible"].get(role) or not (visual or PARTS[role][2]):
+            continue
+        claims.append(Claim("has", role=role))
+        if role in COUNTABLE and referent["countable"].get(role):
+            claims.append(Claim("count", role=role, number=n))
+        if visual:
+            claims.append(Claim("part_color", referent["part_colors"][role], role))
+        claims += [Claim("part_bigger", role=role, direction=d) for d in (1, -1)]
+    for role in distractor["parts"]:
+        if distractor["visible"].get(role) and (visual or PARTS[role][2]):
+            claims.append(Claim("lacks", role=role, number=distractor["parts"][role]))
+    claims += [Claim("shape", w) for w in referent["shape"]]
+    claims += [Claim("bigger", dim, direction=d) for dim in ("height", "width") for d in (1, -1)]
+    if visual:
+        claims += [Claim("color", referent["color"]), Claim("not_color", distractor["color"]),
+                   Claim("mono", referent["color"])]
+        claims += [Claim("also_color", c) for c in referent["colors"]]
+    return [c for c in claims if c.holds(referent, distractor)]
+
+
+def describe(referent: dict, distractor: dict, visual: bool, rng: np.random.Generator,
+             count: int = 3) -> list[Expression]:
+    """Up to count different expressions for the referent against the distractor."""
+    claims = candidate_claims(referent, distractor, visual)
+    telling = [c for c in claims if not c.holds(distractor, referent)]
+    if not telling:
+        return []
+    out: dict[str, Expression] = {}
+    for _ in range(count * 10):
+        chosen = compose(telling, claims, visual, rng)
+        text = realise(chosen, referent, rng)
+        out.setdefault(text, Expression(text, visual, chosen))
+        if len(out) == count:
+            break
+    return list(out.values())
+
+
+def weighted_pick(claims: list[Claim], visual: bool, rng: np.random.Generator) -> Claim:
+    weights = np.array([WEIGHTS[visual].get(c.kind, 0.1) for c in claims])
+    return claims[int(rng.choice(len(claims), p=weights / weights.sum()))]
+
+
+def compose(telling: list[Claim], claims: list[Claim], visual: bool, rng: np.random.Generator) -> tuple[Claim, ...]:
+    """One telling claim, sometimes a second, often the noun, sometimes a common detail for length."""
+    chosen = [weighted_pick(telling, visual, rng)]
+    others = [c for c in telling if compatible(c, chosen)]
+    if others and rng.random() < (0.12 if visual else 0.35):
+        chosen.append(weighted_pick(others, visual, rng))
+    nouns = [c for c in claims if c.kind == "noun"]
+    if not any(c.kind == "noun" for c in chosen) and rng.random() < (0.7 if visual else 0.4):
+        chosen.append(nouns[int(rng.integers(len(nouns)))])
+    details = [c for c in claims if c.kind in ("shape", "has") and compatible(c, chosen)]
+    if details and rng.random() < (0.05 if visual else 0.3):
+        chosen.append(details[int(rng.integers(len(details)))])
+    return tuple(chosen)
+
+
+def compatible(claim: Claim, chosen: list[Claim]) -> bool:
+    """Not a second claim of the same kind or about the same part, nor an absolute size word next to
+    a comparison ("wider and narrow")."""
+    for other in chosen:
+        if claim.kind == other.kind or (claim.role and claim.role == other.role):
+            return False
+        if (claim.role and claim.role in other.value.split()) or (other.role and other.role in claim.value.split()):
+            return False
+        if {claim.kind, other.kind} == {"shape", "bigger"} and (claim.value in SIZE_WORDS or other.value in SIZE_WORDS):
+            return False
+    return True
+
+
+def pick(options, rng: np.random.Generator):
+    return options[int(rng.integers(len(options)))]
+
+
+def part_words(role: str, plural: bool, rng: np.random.Generator) -> str:
+    singular, plurals, _ = PARTS[role]
+    return pick(plurals if plural else singular, rng)
+
+
+def article(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
+def number_word(n: int, rng: np.random.Generator) -> str:
+    return str(n) if rng.random() < 0.15 or n >= len(NUMBER_WORDS) else NUMBER_WORDS[n]
+
+
+@dataclass
+class Phrases:
+    """Slots of an expression: the noun, pre-noun modifiers, and what follows the noun."""
+
+    noun: str = ""
+    comparatives: list[str] = field(default_factory=list)
+    adjectives: list[str] = field(default_factory=list)
+    colors: list[str] = field(default_factory=list)
+    after: list[str] = field(default_factory=list)
+    withs: list[str] = field(default_factory=list)
+    negations: list[str] = field(default_factory=list)
+    lacking: list[str] = field(default_factory=list)
+
+
+def realise(claims: tuple[Claim, ...], referent: dict, rng: np.random.Generator) -> str:
+    """Words for the claims, in one of several orders, with optional words and rare misspellings."""
+    ph = Phrases()
+    for claim in claims:
+        add_phrase(ph, claim, claims, referent["parts"], rng)
+    text = arrange(ph, rng)
+    if rng.random() < MISSPELLING_RATE:
+        text = misspell(text, rng)
+    if rng.random() < 0.15:
+        text = text[0].upper() + text[1:]
+    if rng.random() < 0.08:
+        text += "."
+    return text
+
+
+def add_phrase(ph: Phrases, claim: Claim, claims: tuple[Claim, ...], counts: dict[str, int],
+               rng: np.random.Generator) -> None:
+    color_word = pick(COLOR_SYNONYMS[claim.value], rng) if claim.value in COLOR_SYNONYMS else ""
+    kind = claim.kind
+    if kind == "noun":
+        ph.noun = claim.value
+    elif kind == "color":
+        ph.colors.insert(0, color_word)
+    elif kind == "mono":
+        ph.colors.insert(0, f"{pick(('solid', 'all'), rng)} {color_word}")
+    elif kind == "also_color":
+        if any(c.kind in ("color", "mono") for c in claims):
+            ph.colors.append(color_word)
+        else:
+            ph.withs.append(pick((f"some {color_word}", f"{color_word} parts", f"{color_word} accents"), rng))
+    elif kind == "not_color":
+        ph.negations.append(pick((f"not {color_word}", f"that isn't {color_word}", f"that is not {color_word}"), rng))
+    elif kind == "part_color":
+        plural = counts[claim.role] > 1
+        words = f"{color_word} {part_words(claim.role, plural, rng)}"
+        ph.withs.append(words if plural else f"{article(color_word)} {words}")
+    elif kind == "has":
+        plural = counts[claim.role] > 1
+        word = part_words(claim.role, plural, rng)
+        ph.withs.append(word if plural else f"{article(word)} {word}")
+    elif kind == "count":
+        word = part_words(claim.role, claim.number != 1, rng)
+        one = pick(("one", "a single", "only one"), rng)
+        ph.withs.append(f"{one if claim.number == 1 else number_word(claim.number, rng)} {word}")
+    elif kind == "lacks":
+        word = part_words(claim.role, claim.number > 1, rng)
+        some = word if claim.number > 1 else f"{article(word)} {word}"
+        ph.negations.append(pick((f"without {some}", f"with no {word}", f"no {word}"), rng))
+        ph.lacking.append(some)
+    elif kind == "shape":
+        phrase = SHAPE_PHRASES.get(claim.value)
+        if phrase is None:
+            ph.adjectives.append(claim.value)
+        elif phrase.startswith("with "):
+            ph.withs.append(phrase[len("with "):])
+        else:
+            ph.after.append(phrase)
+    elif kind == "bigger":
+        ph.comparatives.append(pick(COMPARATIVES[(claim.value, claim.direction)], rng))
+    elif kind == "part_bigger":
+        plural = counts[claim.role] > 1
+        ph.withs.append(f"{pick(('the ', ''), rng)}{pick(PART_COMPARATIVES[claim.direction], rng)} "
+                        f"{part_words(claim.role, plural, rng)}")
+
+
+def arrange(ph: Phrases, rng: np.random.Generator) -> str:
+    """Put the phrases in one of several word orders."""
+    noun = ph.noun
+    modifiers = ph.comparatives + ph.adjectives + ph.colors
+    withs = " and ".join(ph.withs)
+    tail = " ".join(filter(None, [" ".join(ph.after), f"with {withs}" if withs else "", ", ".join(ph.negations)]))
+    if not noun and not modifiers and ph.withs and not ph.after and rng.random() < 0.5:
+        return " ".join(filter(None, [f"has {withs}", ", ".join(ph.negations)]))
+    if not noun and not modifiers and not ph.withs and len(ph.lacking) == 1 and rng.random() < 0.5:
+        return f"not the one with {ph.lacking[0]}"
+    if noun and modifiers and not ph.comparatives and rng.random() < 0.15:
+        return " ".join(filter(None, [f"{noun} that is {' and '.join(modifiers)}", tail]))
+    if not noun and modifiers and not tail and rng.random() < 0.3:
+        return " and ".join(modifiers) if len(modifiers) > 1 else modifiers[0]
+    noun = noun or pick(GENERIC_NOUNS, rng)
+    if ph.comparatives or noun in GENERIC_NOUNS:
+        det = "the" if rng.random() < 0.8 else ""
+    else:
+        det = pick(("", "", "", "a", "the"), rng)
+    if det == "a":
+        det = article(" ".join(modifiers + [noun]))
+    return " ".join(filter(None, [det, " ".join(modifiers), noun, tail]))
+
+
+def misspell(text: str, rng: np.random.Generator) -> str:
+    """Swap, drop or double one letter of one longer word, as hurried typists do."""
+    words = text.split(" ")
+    long_words = [i for i, w in enumerate(words) if len(w) >= 5 and w.isalpha()]
+    if not long_words:
+        return text
+    i = pick(long_words, rng)
+    w = words[i]
+    k = int(rng.integers(1, len(w) - 1))
+    words[i] = pick((w[:k] + w[k + 1] + w[k] + w[k + 2:], w[:k] + w[k + 1:], w[:k] + w[k] + w[k:]), rng)
+    return " ".join(words)

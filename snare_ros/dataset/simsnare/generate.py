@@ -1,0 +1,158 @@
+"""The SimSNARE pipeline: plan objects by fold, render their views (resumable), write expressions."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from snare_ros.crops import DEFAULT_CROP_SIZE
+from snare_ros.dataset.snare_format import Record, save_records, view_key
+from snare_ros.sim.objects import FAMILIES, ObjectModel, build_object, object_id
+
+from .expressions import Expression, describe
+from .render import ViewCamera, ViewRenderer, visible_views
+from .report import summarise, write_gallery
+
+FOLDS = ("train", "val", "test")
+FOLD_OF_FAMILY = {"drinkware": "val", "storage": "test", "tools": "test"}
+FOLD_SHARES = {"train": 0.7, "val": 0.1, "test": 0.2}
+CROSS_CATEGORY_RATE = 0.04
+EXPRESSIONS_PER_TYPE = 3
+DISTRACTOR_TRIES = 4
+PROGRESS_FILE = "rendered.jsonl"
+
+
+@dataclass(frozen=True)
+class Preset:
+    objects: int
+    categories_per_family: int | None = None
+
+
+PRESETS = {"tiny": Preset(24, categories_per_family=2), "medium": Preset(850), "default": Preset(3500)}
+
+
+@dataclass(frozen=True)
+class PlannedObject:
+    object_id: str
+    category: str
+    seed: int
+    fold: str
+
+
+def fold_of(category: str) -> str:
+    family = next(f for f, members in FAMILIES.items() if category in members)
+    return FOLD_OF_FAMILY.get(family, "train")
+
+
+def plan_objects(preset: Preset, seed: int) -> list[PlannedObject]:
+    """Objects per fold in FOLD_SHARES, spread evenly over the fold's categories (at least 2 each)."""
+    categories = [c for members in FAMILIES.values() for c in members[:preset.categories_per_family]]
+    planned = []
+    for fold in FOLDS:
+        members = [c for c in categories if fold_of(c) == fold]
+        total = max(round(preset.objects * FOLD_SHARES[fold]), 2 * len(members))
+        for k, category in enumerate(members):
+            count = total // len(members) + (k < total % len(members))
+            planned += [PlannedObject(object_id(category, seed * 100000 + i), category, seed * 100000 + i, fold)
+                        for i in range(count)]
+    return planned
+
+
+def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
+    """Render the views of every planned object not rendered yet; returns id -> visibility record."""
+    views_dir = out_dir / "views"
+    views_dir.mkdir(parents=True, exist_ok=True)
+    progress = out_dir / PROGRESS_FILE
+    done: dict[str, dict] = {}
+    if progress.exists():
+        for line in progress.read_text().splitlines():
+            entry = json.loads(line)
+            done[entry["object_id"]] = entry
+    todo = [o for o in planned if o.object_id not in done]
+    with ViewRenderer(image_size) as renderer, progress.open("a") as log:
+        for obj in tqdm(todo, desc="rendering views", unit="object"):
+            model = build_object(obj.category, obj.seed)
+            camera = ViewCamera.draw(np.random.default_rng([seed, obj.seed, 1]))
+            views = renderer.render(model, camera)
+            for i, crop in enumerate(views.crops):
+                cv2.imwrite(str(views_dir / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
+            visible, countable = visible_views(model, views.part_pixels)
+            entry = {"object_id": obj.object_id, "camera": asdict(camera), "visible": visible, "countable": countable}
+            log.write(json.dumps(entry) + "\n")
+            log.flush()
+            done[obj.object_id] = entry
+    return done
+
+
+def object_facts(model: ObjectModel, rendered: dict) -> dict:
+    return {**model.attributes, "category": model.category, "visible": rendered["visible"],
+            "countable": rendered["countable"]}
+
+
+def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed: int
+                      ) -> dict[str, list[tuple[Record, Expression]]]:
+    """Three visual and three blindfolded expressions per object against a distractor of its fold."""
+    by_fold: dict[str, list[tuple[Record, Expression]]] = {f: [] for f in FOLDS}
+    fold_members = {f: [o.object_id for o in planned if o.fold == f] for f in FOLDS}
+    category_members: dict[str, list[str]] = {}
+    for o in planned:
+        category_members.setdefault(o.category, []).append(o.object_id)
+    for obj in tqdm(planned, desc="writing expressions", unit="object"):
+        rng = np.random.default_rng([seed, obj.seed, 2])
+        same_fold = [i for i in fold_members[obj.fold] if i != obj.object_id]
+        same_category = [i for i in category_members[obj.category] if i != obj.object_id]
+        for visual in (True, False):
+            found: list[tuple[str, Expression]] = []
+            for _ in range(DISTRACTOR_TRIES):
+                pool = same_fold if rng.random() < CROSS_CATEGORY_RATE or not same_category else same_category
+                distractor = pool[int(rng.integers(len(pool)))]
+                known = {e.text for _, e in found}
+                for expression in describe(facts[obj.object_id], facts[distractor], visual, rng,
+                                           EXPRESSIONS_PER_TYPE - len(found)):
+                    if expression.text not in known:
+                        found.append((distractor, expression))
+                if len(found) >= EXPRESSIONS_PER_TYPE:
+                    break
+            for distractor, expression in found:
+                ans = int(rng.integers(2))
+                pair = (obj.object_id, distractor) if ans == 0 else (distractor, obj.object_id)
+                by_fold[obj.fold].append((Record(expression.text, pair, ans, visual), expression))
+    return by_fold
+
+
+def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int = DEFAULT_CROP_SIZE,
+             gallery: bool = True) -> dict:
+    """Build the dataset under out_dir (resuming a partial one) and return its summary."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.time()
+    settings = {"preset": asdict(preset), "seed": seed, "image_size": image_size}
+    manifest = out / "manifest.json"
+    if manifest.exists() and json.loads(manifest.read_text()) != settings:
+        raise ValueError(f"{out} holds a dataset made with {manifest.read_text()}, not {settings}")
+    manifest.write_text(json.dumps(settings))
+    planned = plan_objects(preset, seed)
+    rendered = render_all(out, planned, image_size, seed)
+    models = {o.object_id: build_object(o.category, o.seed) for o in planned}
+    facts = {i: object_facts(m, rendered[i]) for i, m in models.items()}
+    by_fold = write_expressions(planned, facts, seed)
+    for fold, pairs in by_fold.items():
+        save_records(out / f"{fold}.json", [r for r, _ in pairs])
+    objects = {o.object_id: {"category": o.category, "fold": o.fold, "seed": o.seed,
+                             "attributes": models[o.object_id].attributes, "visible": rendered[o.object_id]["visible"],
+                             "countable": rendered[o.object_id]["countable"],
+                             "camera": rendered[o.object_id]["camera"]} for o in planned}
+    (out / "objects.json").write_text(json.dumps(objects, indent=1))
+    summary = summarise(planned, by_fold)
+    if gallery:
+        write_gallery(out, planned, by_fold)
+    summary["seconds"] = round(time.time() - start, 1)
+    summary["bytes_on_disk"] = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    return summary

@@ -1,0 +1,72 @@
+"""The words SimSNARE's expressions use: category nouns, part names, shape phrases, colour words."""
+
+from __future__ import annotations
+
+from snare_ros.sim.objects import COLOR_SYNONYMS
+
+NOUNS: dict[str, tuple[str, ...]] = {
+    "mug": ("mug", "coffee mug", "cup"), "cup": ("cup", "teacup"), "teapot": ("teapot", "tea pot"),
+    "kettle": ("kettle", "tea kettle"), "pitcher": ("pitcher", "jug"), "watering_can": ("watering can",),
+    "jar": ("jar", "container"), "vase": ("vase",), "bowl": ("bowl", "dish"), "bucket": ("bucket", "pail"),
+    "pot": ("pot", "cooking pot"), "can": ("can", "tin"), "bottle": ("bottle",),
+    "trash_can": ("trash can", "garbage can", "bin", "trash bin", "wastebasket"),
+    "flowerpot": ("flower pot", "planter", "pot"), "chair": ("chair",), "armchair": ("armchair", "chair"),
+    "stool": ("stool",), "bench": ("bench",), "table": ("table",), "desk": ("desk", "table"),
+    "side_table": ("side table", "end table", "table"), "cabinet": ("cabinet", "cupboard"),
+    "drawer_unit": ("dresser", "chest of drawers", "drawer unit"), "nightstand": ("nightstand", "bedside table"),
+    "bookshelf": ("bookshelf", "shelf", "bookcase"), "box": ("box", "crate"), "chest": ("chest", "trunk"),
+    "suitcase": ("suitcase", "luggage"), "speaker": ("speaker", "speaker box"),
+    "monitor": ("monitor", "screen", "display"), "radio": ("radio", "stereo"),
+    "computer_tower": ("computer", "computer tower", "pc"), "microwave": ("microwave", "microwave oven"),
+    "toaster": ("toaster",), "lamp": ("lamp", "desk lamp", "light"), "hammer": ("hammer",),
+    "spatula": ("spatula", "turner"), "pan": ("pan", "frying pan", "skillet"),
+}
+GENERIC_NOUNS = ("one", "object", "thing")
+
+# role -> (singular forms, plural forms, can be felt blindfolded)
+PARTS: dict[str, tuple[tuple[str, ...], tuple[str, ...], bool]] = {
+    "handle": (("handle",), ("handles",), True), "lid": (("lid", "cover"), ("lids",), True),
+    "knob": (("knob",), ("knobs",), True), "spout": (("spout", "nozzle"), ("spouts",), True),
+    "label": (("label", "sticker", "logo"), ("labels",), False), "stripe": (("stripe", "band"), ("stripes",), False),
+    "pedal": (("pedal", "foot pedal"), ("pedals",), True), "saucer": (("saucer", "plate"), ("saucers",), True),
+    "leg": (("leg",), ("legs",), True), "cushion": (("cushion", "pad"), ("cushions",), True),
+    "shelf": (("shelf",), ("shelves",), True), "drawer": (("drawer",), ("drawers",), True),
+    "back": (("back", "backrest"), ("backs",), True), "slat": (("slat", "bar"), ("slats", "bars"), True),
+    "back_panel": (("panel on the back", "back panel"), ("back panels",), False),
+    "arm": (("armrest", "arm"), ("armrests", "arms"), True), "wheel": (("wheel",), ("wheels",), True),
+    "stand": (("stand",), ("stands",), True), "base": (("base",), ("bases",), True),
+    "door": (("door",), ("doors",), True), "cone": (("speaker cone", "speaker"), ("speakers", "circles"), True),
+    "screen": (("screen", "display"), ("screens",), False), "dial": (("dial",), ("dials",), True),
+    "grille": (("grille", "grill"), ("grilles",), False), "button": (("button",), ("buttons",), True),
+    "antenna": (("antenna",), ("antennas",), True), "slot": (("slot",), ("slots",), True),
+    "lever": (("lever",), ("levers",), True), "latch": (("latch", "clasp", "lock"), ("latches",), True),
+    "shade": (("shade", "lampshade"), ("shades",), True), "head": (("head",), ("heads",), True),
+    "claw": (("claw",), ("claws",), True), "blade": (("blade",), ("blades",), True),
+}
+COUNTABLE = ("handle", "leg", "drawer", "door", "shelf", "knob", "wheel", "cone", "dial", "button", "slot", "slat")
+NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
+
+# Shape words are adjectives ("round mug") unless listed here with the phrase that carries them.
+SHAPE_PHRASES: dict[str, str] = {
+    "narrow at the top": "narrow at the top", "wide at the top": "wide at the top", "on wheels": "on wheels",
+    "arched handle": "with an arched handle", "thick legs": "with thick legs", "thin legs": "with thin legs",
+    "tall back": "with a tall back", "low back": "with a low back", "open front": "with an open front",
+    "curved top": "with a curved top", "square base": "with a square base", "round base": "with a round base",
+    "bent arm": "with a bent arm", "cone shaped shade": "with a cone shaped shade",
+    "cylindrical shade": "with a cylindrical shade", "dome shade": "with a dome shade",
+    "tall stand": "with a tall stand", "short stand": "with a short stand", "big head": "with a big head",
+    "small head": "with a small head", "wide blade": "with a wide blade", "narrow blade": "with a narrow blade",
+    "thick handle": "with a thick handle",
+}
+# (dimension, direction) -> comparative words
+COMPARATIVES: dict[tuple[str, int], tuple[str, ...]] = {
+    ("height", 1): ("taller", "higher"), ("height", -1): ("shorter", "lower"),
+    ("width", 1): ("wider", "bigger", "larger"), ("width", -1): ("narrower", "smaller", "thinner"),
+}
+PART_COMPARATIVES: dict[int, tuple[str, ...]] = {1: ("bigger", "larger", "longer"), -1: ("smaller", "shorter")}
+
+COLOR_WORDS = frozenset(w for words in COLOR_SYNONYMS.values() for w in words)
+SHAPE_WORDS = frozenset(
+    "round circular square boxy rectangular cylindrical straight tapered flared bulging tall short squat long "
+    "low narrow wide flat thin thick shallow deep curved arched bent cone dome shaped taller higher shorter "
+    "lower wider bigger larger narrower smaller thinner longer skinny rectangle cylinder".split())

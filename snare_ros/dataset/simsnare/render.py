@@ -1,0 +1,103 @@
+"""The 8 horizontal views of one object, rendered as the robot's wrist camera would see it.
+
+The camera stays put in a pybullet DIRECT client of its own and the object turns under it, so the
+lighting relative to the camera (TinyRenderer's default, as in the robot's camera) is the same in
+every view and does not give the view away. Only a window around the object is rendered, at the
+robot camera's pixel focal length, so each crop has the resolution a robot crop would have.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
+from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.sim.camera import CameraSpec
+from snare_ros.sim.objects import ObjectModel, spawn_object
+
+VIEW_STEP_DEG = 360.0 / NUM_VIEWS
+MIN_PART_PIXELS = 12
+
+
+@dataclass(frozen=True)
+class ViewCamera:
+    """Where the camera sits relative to the object: like the Panda's wrist camera above a table."""
+
+    elevation_deg: float
+    distance: float
+
+    @staticmethod
+    def draw(rng: np.random.Generator) -> ViewCamera:
+        return ViewCamera(float(rng.uniform(30.0, 55.0)), float(rng.uniform(0.4, 0.55)))
+
+
+@dataclass(frozen=True)
+class ObjectViews:
+    """crops[i] is view i (camera at azimuth i*45 degrees, 0 = front); part_pixels[i, k] counts the
+    pixels of part k seen in view i."""
+
+    crops: list[np.ndarray]
+    part_pixels: np.ndarray
+
+
+class ViewRenderer:
+    """One private DIRECT client, reused for every object it renders."""
+
+    def __init__(self, image_size: int = DEFAULT_CROP_SIZE, camera: CameraSpec | None = None) -> None:
+        self.image_size = image_size
+        self.focal_px = (camera or CameraSpec()).focal_px
+        self.client = p.connect(p.DIRECT)
+
+    def close(self) -> None:
+        p.disconnect(self.client)
+
+    def __enter__(self) -> ViewRenderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def render(self, model: ObjectModel, camera: ViewCamera) -> ObjectViews:
+        p.resetSimulation(physicsClientId=self.client)
+        body = spawn_object(self.client, model, (0.0, 0.0), 0.0)
+        lo, hi = model.bounds
+        target = [0.0, 0.0, float(hi[2]) / 2]
+        radius = float(np.linalg.norm(hi - lo)) / 2
+        elevation = math.radians(camera.elevation_deg)
+        eye = [-camera.distance * math.cos(elevation), 0.0, target[2] + camera.distance * math.sin(elevation)]
+        view = p.computeViewMatrix(eye, target, [0, 0, 1])
+        window = int(min(2 * math.ceil(1.1 * self.focal_px * radius / (camera.distance - radius)), 480))
+        fov = math.degrees(2 * math.atan(window / 2 / self.focal_px))
+        projection = p.computeProjectionMatrixFOV(fov, 1.0, 0.05, 2.0)
+        crops, pixels = [], np.zeros((NUM_VIEWS, len(model.parts)), np.int64)
+        for i in range(NUM_VIEWS):
+            # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
+            # azimuth i*45 in the object's frame.
+            yaw = math.radians(180.0 - i * VIEW_STEP_DEG)
+            p.resetBasePositionAndOrientation(body, [0, 0, 0], p.getQuaternionFromEuler([0, 0, yaw]),
+                                              physicsClientId=self.client)
+            _, _, rgba, _, seg = p.getCameraImage(window, window, view, projection, renderer=p.ER_TINY_RENDERER,
+                                                  flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                                                  physicsClientId=self.client)
+            rgb = np.asarray(rgba, np.uint8).reshape(window, window, 4)[..., :3]
+            seg = np.asarray(seg, np.int64).reshape(window, window)
+            on = (seg >= 0) & ((seg & ((1 << 24) - 1)) == body)
+            crops.append(square_crop(rgb, on, self.image_size))
+            pixels[i] = np.bincount(seg[on] >> 24, minlength=len(model.parts))[:len(model.parts)]
+        return ObjectViews(crops, pixels)
+
+
+def visible_views(model: ObjectModel, part_pixels: np.ndarray) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
+    """Per counted role: the views that show some of its parts, and the views that show all of them."""
+    seen = part_pixels >= MIN_PART_PIXELS
+    some: dict[str, list[int]] = {}
+    every: dict[str, list[int]] = {}
+    for role in model.attributes["parts"]:
+        columns = [k for k, part in enumerate(model.parts) if part.role == role]
+        some[role] = [int(v) for v in np.nonzero(seen[:, columns].any(axis=1))[0]]
+        every[role] = [int(v) for v in np.nonzero(seen[:, columns].all(axis=1))[0]]
+    return some, every
