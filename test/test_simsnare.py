@@ -1,0 +1,128 @@
+"""SimSNARE on the tiny preset: files in SNARE's format, folds, discriminative expressions, resuming."""
+
+import json
+
+import cv2
+import numpy as np
+import pybullet as p
+import pytest
+
+from snare_ros.dataset.simsnare import load_object
+from snare_ros.dataset.simsnare.expressions import candidate_claims, describe, discriminative
+from snare_ros.dataset.simsnare.generate import FOLDS, PRESETS, generate, object_facts, plan_objects, write_expressions
+from snare_ros.dataset.simsnare.language import COLOR_WORDS
+from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
+from snare_ros.dataset.snare_format import NUM_VIEWS, load_records, view_key
+from snare_ros.sim.objects import build_object, spawn_object
+
+TINY = PRESETS["tiny"]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("simsnare")
+    summary = generate(out, TINY, seed=3, image_size=96)
+    return out, summary
+
+
+def objects_index(out):
+    return json.loads((out / "objects.json").read_text())
+
+
+def facts_of(out):
+    return {i: object_facts(load_object(out, i), {"visible": e["visible"], "countable": e["countable"]})
+            for i, e in objects_index(out).items()}
+
+
+def test_records_and_views_round_trip_through_the_snare_reader(dataset):
+    out, summary = dataset
+    index = objects_index(out)
+    for fold in FOLDS:
+        records = load_records(out / f"{fold}.json")
+        assert len(records) == summary["folds"][fold]["expressions"] > 0
+        assert {r.visual for r in records} == {True, False}
+        for record in records:
+            assert len(record.objects) == 2 and record.ans in (0, 1)
+            assert all(index[o]["fold"] == fold for o in record.objects)
+    some_id = next(iter(index))
+    for view in range(NUM_VIEWS):
+        image = cv2.imread(str(out / "views" / f"{view_key(some_id, view)}.png"))
+        assert image.shape == (96, 96, 3)
+    assert (out / "gallery.png").stat().st_size > 0
+
+
+def test_folds_have_disjoint_categories(dataset):
+    out, _ = dataset
+    index = objects_index(out)
+    categories = {f: {e["category"] for e in index.values() if e["fold"] == f} for f in FOLDS}
+    assert all(categories[f] for f in FOLDS)
+    assert not (categories["train"] & categories["val"] or categories["train"] & categories["test"]
+                or categories["val"] & categories["test"])
+
+
+def test_every_written_expression_is_discriminative_and_blind_ones_have_no_colour(dataset):
+    out, _ = dataset
+    facts = facts_of(out)
+    written = write_expressions(plan_objects(TINY, 3), facts, seed=3)
+    for fold in FOLDS:
+        on_disk = load_records(out / f"{fold}.json")
+        assert [r for r, _ in written[fold]] == on_disk
+        for record, expression in written[fold]:
+            referent, distractor = record.objects[record.ans], record.objects[1 - record.ans]
+            assert discriminative(expression.claims, facts[referent], facts[distractor])
+            if not record.visual:
+                assert not any(w.strip(".,").lower() in COLOR_WORDS for w in record.annotation.split())
+
+
+def test_claims_about_parts_need_a_view_that_shows_them():
+    mug = object_facts(build_object("mug", 0), {"visible": {}, "countable": {}})
+    other = dict(mug)
+    hidden = [c for c in candidate_claims(mug, other, visual=False) if c.role]
+    assert hidden == []
+
+
+def test_some_parts_are_seen_only_from_some_views(dataset):
+    out, _ = dataset
+    partial = [views for e in objects_index(out).values() for views in e["visible"].values()
+               if 0 < len(views) < NUM_VIEWS]
+    assert partial
+
+
+def test_rendering_and_expressions_are_deterministic(dataset):
+    out, _ = dataset
+    model = build_object("drawer_unit", 7)
+    camera = ViewCamera.draw(np.random.default_rng(1))
+    with ViewRenderer(64) as renderer:
+        first, second = renderer.render(model, camera), renderer.render(model, camera)
+    assert all(np.array_equal(a, b) for a, b in zip(first.crops, second.crops, strict=True))
+    assert np.array_equal(first.part_pixels, second.part_pixels)
+    facts = facts_of(out)
+    ids = sorted(facts)
+    texts = [[e.text for e in describe(facts[ids[0]], facts[ids[1]], True, np.random.default_rng(5))]
+             for _ in range(2)]
+    assert texts[0] == texts[1] and texts[0]
+
+
+def test_rerun_resumes_and_reproduces_the_records(dataset):
+    out, _ = dataset
+    before = {f: (out / f"{f}.json").read_text() for f in FOLDS}
+    rendered_lines = (out / "rendered.jsonl").read_text()
+    summary = generate(out, TINY, seed=3, image_size=96, gallery=False)
+    assert (out / "rendered.jsonl").read_text() == rendered_lines
+    assert {f: (out / f"{f}.json").read_text() for f in FOLDS} == before
+    assert summary["folds"]["train"]["objects"] == len([o for o in plan_objects(TINY, 3) if o.fold == "train"])
+    with pytest.raises(ValueError):
+        generate(out, TINY, seed=4, image_size=96)
+
+
+def test_load_object_spawns_the_dataset_object(dataset):
+    out, _ = dataset
+    object_id, entry = next(iter(objects_index(out).items()))
+    model = load_object(out, object_id)
+    assert model.object_id == object_id and model.attributes == entry["attributes"]
+    client = p.connect(p.DIRECT)
+    try:
+        body = spawn_object(client, model, (0.5, 0.0), 0.0)
+        assert p.getNumJoints(body, physicsClientId=client) == len(model.parts) - 1
+    finally:
+        p.disconnect(client)
