@@ -24,3 +24,5 @@ arm:
     vantages.left_high: [100.0, 70.0, 0.45]
     vantages.right_high: [-100.0, 70.0, 0.45]
     vantages.top: [180.0, 85.0, 0.5]
+    vantages.far_left: [45.0, 60.0, 0.45]    # from the far side, looking back at the objects
+    vantages.far_right: [-45.0, 60.0, 0.45]

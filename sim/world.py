@@ -35,6 +35,8 @@ DEFAULT_VANTAGES = {
     "left_high": Vantage(100.0, 70.0, 0.45),
     "right_high": Vantage(-100.0, 70.0, 0.45),
     "top": Vantage(180.0, 85.0, 0.5),
+    "far_left": Vantage(45.0, 60.0, 0.45),
+    "far_right": Vantage(-45.0, 60.0, 0.45),
 }
 
 

@@ -29,6 +29,7 @@ from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.referent import POLICIES, ExpressionError, choose_vantage, clean_expression, debug_image
 from snare_ros.ros_io import image_to_numpy, numpy_to_image
 
+SECOND_VANTAGES = ["left_high", "right_high", "left", "right", "far_left", "far_right"]
 STATUS_NAMES = {getattr(GroundingResult, n): n[len("STATUS_"):].lower() for n in dir(GroundingResult)
                 if n.startswith("STATUS_")}
 
@@ -69,7 +70,7 @@ class GrounderNode(Node):
         self.num_views = declare(self, "num_views", 2, "Most views of the candidates per answer", 1, 8)
         self.policy = declare(self, "view_policy", "fixed", f"How the next vantage is chosen: {', '.join(POLICIES)}")
         self.initial_vantage = declare(self, "initial_vantage", "initial", "Vantage of the first look")
-        self.second_vantages = declare(self, "second_vantages", ["left_high", "right_high", "left", "right"],
+        self.second_vantages = declare(self, "second_vantages", SECOND_VANTAGES,
                                        "Vantages the random and next-best-view policies choose from")
         self.fixed_vantage = declare(self, "fixed_vantage", "left_high", "The fixed policy's second vantage")
         self.confidence = declare(self, "confidence_threshold", 0.6,

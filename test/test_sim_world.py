@@ -6,7 +6,7 @@ import pytest
 from snare_ros.sim.geometry import Pose, look_at
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene, SceneObject
-from snare_ros.sim.world import SimWorld
+from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
 
 BOX = SceneObject("box", 0.5, 0.0, 0.0, "box", (0.06, 0.06, 0.1), (0.9, 0.1, 0.1))
 CAN = SceneObject("can", 0.52, 0.12, 0.0, "cylinder", (0.07, 0.07, 0.08), (0.1, 0.3, 0.9))
@@ -20,7 +20,7 @@ def world():
     w.close()
 
 
-@pytest.mark.parametrize("name", ["initial", "left", "right", "left_high", "right_high", "top"])
+@pytest.mark.parametrize("name", list(DEFAULT_VANTAGES))
 def test_each_vantage_is_reached_within_1cm_and_2deg(world, name):
     goal = world.vantage_pose(name)
     result = world.move_camera(goal)
