@@ -14,7 +14,7 @@ import numpy as np
 # The four neighbour offsets (dy, dx) used to compare a pixel with its neighbours.
 NEIGHBOURS = ((0, 1), (1, 0), (0, -1), (-1, 0))
 # Added to r + g + b before normalising so that near-black pixels do not make noisy chromaticity.
-DARK_DAMPING = 40.0
+DARK_DAMPING = 10.0
 
 
 @dataclass(frozen=True)

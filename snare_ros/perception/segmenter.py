@@ -11,7 +11,7 @@ from snare_ros.sim.geometry import Pose
 
 from .geometry import valid_depth, world_points
 from .instances import SplitConfig, split_instances
-from .table import TablePlane, fit_table_plane
+from .table import TablePlane, fit_table_plane, with_extent
 
 # Every how many pixels (in x and y) the table fit samples the depth image.
 PLANE_SAMPLE_STRIDE = 4
@@ -94,9 +94,9 @@ class Segmenter:
     def _fit_table(self, points: np.ndarray, valid: np.ndarray) -> TablePlane | None:
         cfg = self.config
         grid = (slice(None, None, PLANE_SAMPLE_STRIDE),) * 2
-        sampled = points[grid][valid[grid]]
-        return fit_table_plane(sampled, cfg.plane_inlier_m, cfg.plane_iterations, cfg.max_table_tilt_deg,
-                               cfg.min_table_fraction, self.rng)
+        plane = fit_table_plane(points[grid][valid[grid]], cfg.plane_inlier_m, cfg.plane_iterations,
+                                cfg.max_table_tilt_deg, cfg.min_table_fraction, self.rng)
+        return None if plane is None else with_extent(plane, points[grid], cfg.plane_inlier_m)
 
     def _detection(self, rgb: np.ndarray, points: np.ndarray, mask: np.ndarray) -> Detection | None:
         object_points = points[mask]

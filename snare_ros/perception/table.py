@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -16,14 +16,16 @@ class TablePlane:
 
     normal: np.ndarray
     offset: float
-    hull: np.ndarray  # convex hull of the visible table in plane coordinates (cv2 contour, float32)
-    basis: np.ndarray  # 2x3: two in-plane axes used for the hull coordinates
+    hull: np.ndarray | None = None  # convex hull of the visible table in plane coordinates (cv2 contour)
+    basis: np.ndarray | None = None  # 2x3: the two in-plane axes of the hull's coordinates
 
     def height(self, points: np.ndarray) -> np.ndarray:
         return points @ self.normal.astype(points.dtype) + np.asarray(self.offset, points.dtype)
 
     def contains(self, point: np.ndarray, margin: float = 0.0) -> bool:
         """Whether point's projection onto the plane lies over the visible table (within margin metres)."""
+        if self.hull is None:
+            return True
         uv = (self.basis @ point).astype(np.float32)
         return cv2.pointPolygonTest(self.hull, (float(uv[0]), float(uv[1])), True) >= -margin
 
@@ -69,6 +71,22 @@ def fit_table_plane(points: np.ndarray, inlier_m: float, iterations: int, max_ti
     centre = inliers.mean(axis=0)
     normal = np.linalg.svd(inliers - centre, full_matrices=False)[2][2]
     normal *= np.sign(normal @ WORLD_UP)
-    basis = _plane_basis(normal)
-    hull = cv2.convexHull((inliers @ basis.T).astype(np.float32))
-    return TablePlane(normal, float(-normal @ centre), hull, basis)
+    return TablePlane(normal, float(-normal @ centre))
+
+
+def with_extent(plane: TablePlane, grid: np.ndarray, inlier_m: float) -> TablePlane:
+    """plane with the hull of its largest connected patch in an HxWx3 point grid.
+
+    The opening removes thin strips at table height that are not table, such as the bottom
+    rows of something standing beside it, which would otherwise stretch the hull to them.
+    """
+    with np.errstate(invalid="ignore"):
+        on = (np.abs(plane.height(grid)) < inlier_m).astype(np.uint8)
+    on = cv2.morphologyEx(on, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(on, connectivity=4)
+    if count < 2:
+        return plane
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    basis = _plane_basis(plane.normal)
+    hull = cv2.convexHull((grid[labels == largest] @ basis.T.astype(grid.dtype)).astype(np.float32))
+    return replace(plane, hull=hull, basis=basis)
