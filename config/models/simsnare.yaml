@@ -1,0 +1,36 @@
+# SimSNARE with the offline encoder pair (MiniLM + projection, small CNN), the shipped default model.
+# python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9 --ship models/checkpoints/default.pt
+name: SimSNARE, offline encoders (MiniLM + CNN)
+output: outputs/models/simsnare
+encoder: {kind: minilm-cnn, resolution: 64}
+encoder_seed: 0
+contrastive: {epochs: 10, batch_size: 128, lr: 0.001, weight_decay: 0.0001, max_shift: 3}
+data:
+  folds: {train: data/simsnare/train.json, val: data/simsnare/val.json, test: data/simsnare/test.json}
+  views: data/simsnare/views
+  features_dir: data/features/simsnare-minilm-cnn
+  cache_dir: data/cache
+train: {epochs: 50, batch_size: 64, lr_match: 0.001, lr_lagor: 0.00005, dropout: 0.1, label_smoothing: 0.1,
+        view_loss_weight: 1.0, referent_loss_weight: 0.2}
+rows:
+  - {name: zero-shot one, head: zero-shot, views: one, pool: mean}
+  - {name: zero-shot two, head: zero-shot, views: two, pool: mean}
+  - {name: zero-shot all, head: zero-shot, views: all, pool: mean}
+  - {name: MATCH one, head: match, views: one, pool: max}
+  - {name: MATCH two, head: match, views: two, pool: max}
+  - {name: MATCH all, head: match, views: all, pool: max}
+  - {name: MATCH all mean, head: match, views: all, pool: mean}
+  - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
+# The paper's five tests (LaGOR vs two-view and all-view MATCH on val and test, meanpool vs maxpool), plus the
+# two the acceptance asks for; Bonferroni over all seven.
+comparisons:
+  - {better: LaGOR two, worse: MATCH two, fold: val}
+  - {better: LaGOR two, worse: MATCH two, fold: test}
+  - {better: LaGOR two, worse: MATCH all, fold: val}
+  - {better: LaGOR two, worse: MATCH all, fold: test}
+  - {better: MATCH all mean, worse: MATCH all, fold: val}
+  - {better: MATCH one, worse: zero-shot one, fold: test}
+  - {better: MATCH all, worse: MATCH one, fold: test}
+ship:
+  seed: 0
+  heads: {zero-shot: zero-shot two, match: MATCH one, lagor: LaGOR two}

@@ -1,0 +1,97 @@
+"""Grounding heads on frozen, L2-normalised 512-d features: zero-shot, MATCH and LaGOR.
+
+Every head scores each of M candidates from N views of it (pooled by max or mean over views), so the
+same weights serve SNARE's two objects and a table of three, from one look or several.
+Layer sizes follow the SNARE authors' code (see shared/notes/snare-reference.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from snare_ros.dataset.snare_format import NUM_VIEWS
+
+from .features import normalise
+
+FEATURE_DIM = 512
+POOLS = ("max", "mean")
+HEAD_KINDS = ("zero-shot", "match", "lagor")
+ZERO_SHOT_LOGIT_SCALE = math.exp(math.log(1 / 0.07))
+
+
+def pool_views(views: torch.Tensor, pool: str) -> torch.Tensor:
+    """[..., N, D] -> [..., D]."""
+    if pool == "max":
+        return views.max(dim=-2).values
+    if pool == "mean":
+        return views.mean(dim=-2)
+    raise ValueError(f"pool must be one of {POOLS}, got {pool!r}")
+
+
+def mlp(sizes: list[int], dropout: float) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (n_in, n_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+        layers.append(nn.Linear(n_in, n_out))
+        if i < len(sizes) - 2:
+            layers += [nn.ReLU(), nn.Dropout(dropout)]
+    return nn.Sequential(*layers)
+
+
+class ZeroShotHead(nn.Module):
+    """Cosine similarity of pooled view features and the text feature, CLIP's logit scale."""
+
+    kind = "zero-shot"
+
+    def __init__(self, pool: str = "mean", dim: int = FEATURE_DIM, dropout: float = 0.0):
+        super().__init__()
+        self.pool, self.dim = pool, dim
+
+    def forward(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        """text [B, D], views [B, M, N, D] -> logits [B, M]."""
+        pooled = normalise(pool_views(views, self.pool))
+        return ZERO_SHOT_LOGIT_SCALE * (pooled @ text[:, :, None])[..., 0]
+
+
+class MatchHead(nn.Module):
+    """MATCH: an MLP scores concat(pooled image feature, text feature) per candidate."""
+
+    kind = "match"
+
+    def __init__(self, pool: str = "max", dim: int = FEATURE_DIM, dropout: float = 0.1):
+        super().__init__()
+        self.pool, self.dim = pool, dim
+        self.scorer = mlp([2 * dim, 512, 256, 1], dropout)
+
+    def forward(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        pooled = pool_views(views, self.pool)
+        paired = torch.cat([pooled, text[:, None, :].expand_as(pooled)], dim=-1)
+        return self.scorer(paired)[..., 0]
+
+
+class LagorHead(MatchHead):
+    """LaGOR: a (pre-trained two-view) MATCH scorer plus a view estimator applied to every view."""
+
+    kind = "lagor"
+
+    def __init__(self, pool: str = "max", dim: int = FEATURE_DIM, dropout: float = 0.1):
+        super().__init__(pool, dim, dropout)
+        self.view_estimator = mlp([dim, 512, 256, 128, 64, NUM_VIEWS], dropout)
+
+    def view_logits(self, views: torch.Tensor) -> torch.Tensor:
+        """[B, M, N, D] -> [B, M, N, 8]: which of the 8 horizontal views each view is."""
+        return self.view_estimator(views)
+
+
+HEADS: dict[str, type[ZeroShotHead] | type[MatchHead]] = {
+    "zero-shot": ZeroShotHead, "match": MatchHead, "lagor": LagorHead}
+
+
+def build_head(kind: str, pool: str, dim: int = FEATURE_DIM, dropout: float = 0.1) -> nn.Module:
+    if kind not in HEADS:
+        raise ValueError(f"head must be one of {HEAD_KINDS}, got {kind!r}")
+    if pool not in POOLS:
+        raise ValueError(f"pool must be one of {POOLS}, got {pool!r}")
+    return HEADS[kind](pool=pool, dim=dim, dropout=dropout)

@@ -1,0 +1,179 @@
+"""One CLI for both datasets: encoder (SimSNARE only), features, then heads over seeds, table and checkpoint.
+
+    python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9
+    python -m snare_ros.models.train --config config/models/snare.yaml --seeds 0-9 --set train.epochs=20
+
+Writes to the config's output folder: results.json (per seed), summary.json, table.md, plot.png,
+leaderboard/<row>_test_results.json and checkpoint.pt (encoder + the ship seed's heads); --ship copies
+the checkpoint (e.g. to models/checkpoints/default.pt).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import torch
+import yaml
+
+from .checkpoint import load_module_weights, read_checkpoint, save_checkpoint
+from .contrastive import ContrastiveConfig, load_view_images, train_encoder
+from .encoders import MiniLMCNNEncoder
+from .extract import extract_features
+from .features import FeatureData, FeatureFold
+from .report import leaderboard_predictions, markdown_table, plot, summarise, welch_tests, write_json
+from .training import VIEW_SETS, RunSpec, TrainConfig, TrainedHead, train_head
+
+STAGES = ("encoder", "features", "heads")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-9' or '0,2,5' or '3'."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        seeds += list(range(int(lo), int(hi or lo) + 1))
+    return seeds
+
+
+def load_config(path: str | Path, overrides: list[str]) -> dict:
+    """YAML config with dotted-key overrides (train.epochs=5); values are parsed as YAML."""
+    config = yaml.safe_load(Path(path).read_text())
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--set needs key=value, got {item!r}")
+        node = config
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = yaml.safe_load(value)
+    return config
+
+
+def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress: bool) -> tuple[dict, FeatureData,
+                                                                                               MiniLMCNNEncoder | None]:
+    """The encoder description, the feature files, and our own encoder's module when it has weights."""
+    spec, data_config = dict(config["encoder"]), config["data"]
+    if spec["kind"] != MiniLMCNNEncoder.kind:
+        return spec, FeatureData.from_config(data_config), None
+    folds = {name: Path(p) for name, p in data_config["folds"].items()}
+    encoder_file = out_dir / "encoder.pt"
+    cache_dir = Path(data_config.get("cache_dir", "data/cache"))
+    if "encoder" in stages or not encoder_file.is_file():
+        from snare_ros.dataset.snare_format import load_records
+
+        train_records = load_records(folds["train"])
+        objects = sorted({o for r in train_records for o in r.objects})
+        contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"]})
+        images = load_view_images(data_config["views"], objects, contrastive.resolution, cache_dir)
+        encoder = train_encoder(train_records, images, {o: i for i, o in enumerate(objects)}, contrastive,
+                                seed=int(config.get("encoder_seed", 0)), progress=progress)
+        save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}}, {"encoder": encoder})
+    else:
+        meta, tensors = read_checkpoint(encoder_file)
+        encoder = MiniLMCNNEncoder(int(meta["encoder"]["resolution"]))
+        load_module_weights(encoder_file, encoder, "encoder", tensors)
+    data = extract_features(encoder, folds, Path(data_config["views"]), Path(data_config["features_dir"]),
+                            cache_dir, progress)
+    return encoder.spec(), data, encoder
+
+
+def run_seed(rows: list[RunSpec], folds: dict[str, FeatureFold], train: TrainConfig, seed: int,
+             progress: bool) -> dict[str, TrainedHead]:
+    trained: dict[str, TrainedHead] = {}
+    for spec in rows:
+        init = trained[spec.init].head if spec.init else None
+        trained[spec.name] = train_head(spec, folds, train, seed, init, progress)
+    return trained
+
+
+def seed_record(trained: TrainedHead, seconds: float) -> dict:
+    out = {"val": trained.val.metrics, "best_epoch": trained.best_epoch, "seconds": seconds}
+    if trained.test is not None:
+        out["test"] = trained.test.metrics
+    return out
+
+
+def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniLMCNNEncoder | None,
+                    trained: dict[str, TrainedHead], summary: dict, fingerprint: str, command: str) -> None:
+    """Encoder + the chosen rows' heads of one seed, with the configuration, data and metrics."""
+    heads_meta, modules = {}, {}
+    for kind, row in config["ship"]["heads"].items():
+        t = trained[row]
+        heads_meta[kind] = {"kind": t.spec.head, "pool": t.spec.pool, "views": t.spec.views, "dim": t.head.dim,
+                            "row": row, "seed": t.seed, "best_epoch": t.best_epoch,
+                            "val": t.val.metrics, "test": t.test.metrics if t.test else {},
+                            "over_seeds": summary.get(row, {})}
+        if list(t.head.parameters()):
+            modules[f"heads.{kind}"] = t.head
+    if encoder is not None:
+        modules["encoder"] = encoder
+    meta = {"encoder": encoder_spec, "heads": heads_meta, "dataset": config.get("name", ""),
+            "data_fingerprint": fingerprint, "reproduce": command}
+    save_checkpoint(path, meta, modules)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", required=True)
+    parser.add_argument("--seeds", default="0")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--stages", default=",".join(STAGES), help=f"comma-separated subset of {STAGES}")
+    parser.add_argument("--ship", type=Path, help="copy the resulting checkpoint here")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(int(os.environ.get("SNARE_THREADS", "1")))
+    command = "python -m snare_ros.models.train " + " ".join(sys.argv[1:] if argv is None else argv)
+    config = load_config(args.config, args.set)
+    stages, progress = set(args.stages.split(",")), not args.no_progress
+    out_dir = Path(config["output"])
+    out_dir.mkdir(parents=True, exist_ok=True)
+    encoder_spec, data, encoder = encoder_and_features(config, stages, out_dir, progress)
+    if "heads" not in stages:
+        return 0
+    folds = data.load()
+    rows = [RunSpec(**r) for r in config["rows"]]
+    for r in rows:
+        if r.views not in VIEW_SETS:
+            raise ValueError(f"row {r.name!r}: views must be one of {sorted(VIEW_SETS)}")
+    train = TrainConfig(**config.get("train", {}))
+    seeds = parse_seeds(args.seeds)
+    ship_seed = int(config["ship"].get("seed", seeds[0]))
+    results: dict[str, dict[str, dict]] = {r.name: {} for r in rows}
+    summary: dict = {}
+    for seed in seeds:
+        start = time.perf_counter()
+        trained = run_seed(rows, folds, train, seed, progress)
+        seconds = (time.perf_counter() - start) / len(rows)
+        for name, t in trained.items():
+            results[name][str(seed)] = seed_record(t, seconds)
+        write_json(out_dir / "results.json", results)
+        summary = summarise(results)
+        if seed == ship_seed or seed == seeds[0]:
+            shipped = trained
+            for name, t in trained.items():
+                if t.test is not None and not folds["test"].labelled:
+                    write_json(out_dir / "leaderboard" / f"{name.replace(' ', '_')}_test_results.json",
+                               leaderboard_predictions(folds["test"], t.test, VIEW_SETS[t.spec.views]))
+    tests = welch_tests(results, config.get("comparisons", []))
+    write_json(out_dir / "summary.json", {"summary": summary, "tests": tests, "seeds": seeds,
+                                          "data_fingerprint": data.fingerprint(), "command": command})
+    table = markdown_table(config["rows"], summary, tests, config.get("name", "results"))
+    (out_dir / "table.md").write_text(table)
+    plot(config["rows"], summary, out_dir / "plot.png")
+    ship_checkpoint(out_dir / "checkpoint.pt", config, encoder_spec, encoder, shipped, summary,
+                    data.fingerprint(), command)
+    if args.ship:
+        args.ship.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(out_dir / "checkpoint.pt", args.ship)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

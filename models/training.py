@@ -1,0 +1,184 @@
+"""Training and evaluating heads the paper's way, on FeatureFolds.
+
+Protocol (the SNARE authors'): Adam, batch 64, 50 epochs, label smoothing 0.1, the epoch with the best
+validation accuracy is kept; evaluation runs every fold 8 times, once per starting view, and pools.
+Two-view sets take the start view plus a second, different view drawn from a seeded generator.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+import torch.nn.functional as F  # noqa: N812
+from torch import nn
+from tqdm import tqdm
+
+from snare_ros.dataset.snare_format import NUM_VIEWS
+
+from .features import UNLABELLED, FeatureFold
+from .heads import LagorHead, build_head
+
+VIEW_SETS = {"one": 1, "two": 2, "all": NUM_VIEWS}
+EVAL_BATCH = 4096
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One row of the results table: a head, the views it sees, how it pools them."""
+
+    name: str
+    head: str
+    views: str
+    pool: str
+    init: str | None = None  # the row whose trained head this one starts from (LaGOR: two-view MATCH)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 50
+    batch_size: int = 64
+    lr_match: float = 1e-3
+    lr_lagor: float = 5e-5
+    dropout: float = 0.1
+    label_smoothing: float = 0.1
+    view_loss_weight: float = 1.0
+    referent_loss_weight: float = 0.2
+
+
+@dataclass
+class Evaluation:
+    """Accuracy (%) All / Visual / Blind pooled over the 8 start views; probabilities [8, R, M]."""
+
+    probabilities: np.ndarray
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class TrainedHead:
+    spec: RunSpec
+    seed: int
+    head: nn.Module
+    best_epoch: int
+    val: Evaluation
+    test: Evaluation | None
+
+
+def sample_views(batch: int, candidates: int, view_set: str, generator: torch.Generator,
+                 start: int | None = None) -> torch.Tensor:
+    """View indices [B, M, n]: the start view (random unless given), then distinct random views."""
+    count = VIEW_SETS[view_set]
+    if count == NUM_VIEWS:
+        return torch.arange(NUM_VIEWS).expand(batch, candidates, NUM_VIEWS)
+    if start is None:
+        first = torch.randint(NUM_VIEWS, (batch, candidates), generator=generator)
+    else:
+        first = torch.full((batch, candidates), start)
+    if count == 1:
+        return first[..., None]
+    offset = torch.randint(1, NUM_VIEWS, (batch, candidates), generator=generator)
+    return torch.stack([first, (first + offset) % NUM_VIEWS], dim=-1)
+
+
+def circular_view_error(estimated: torch.Tensor, true: torch.Tensor) -> torch.Tensor:
+    diff = (estimated - true) % NUM_VIEWS
+    return torch.minimum(diff, NUM_VIEWS - diff)
+
+
+def accuracy_split(correct: torch.Tensor, visual: torch.Tensor) -> dict[str, float]:
+    """correct [P, R] bool over passes and records -> % All / Visual / Blind."""
+    visual = visual.expand_as(correct)
+
+    def pct(mask: torch.Tensor) -> float:
+        return float(100.0 * correct[mask].float().mean()) if mask.any() else float("nan")
+
+    return {"all": pct(torch.ones_like(correct)), "visual": pct(visual), "blind": pct(~visual)}
+
+
+@torch.no_grad()
+def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int) -> Evaluation:
+    """Run the fold once per starting view; view-estimation accuracy too when the head has one."""
+    head.eval()
+    candidates = fold.object_index.shape[1]
+    passes, view_hits, view_near = [], [], []
+    for start in range(NUM_VIEWS):
+        generator = torch.Generator().manual_seed(1000 * seed + start)
+        views = sample_views(len(fold), candidates, view_set, generator, start)
+        probs = []
+        for rows in torch.arange(len(fold)).split(EVAL_BATCH):
+            text, feats = fold.batch(rows, views[rows])
+            probs.append(head(text, feats).softmax(-1))
+            if isinstance(head, LagorHead):
+                error = circular_view_error(head.view_logits(feats).argmax(-1), views[rows])
+                view_hits.append((error == 0).float().flatten())
+                view_near.append((error <= 1).float().flatten())
+        passes.append(torch.cat(probs))
+    probabilities = torch.stack(passes)
+    metrics: dict[str, float] = {}
+    if fold.labelled:
+        metrics = accuracy_split(probabilities.argmax(-1) == fold.labels, fold.visual)
+    if view_hits:
+        metrics["view_exact"] = float(100.0 * torch.cat(view_hits).mean())
+        metrics["view_within_one"] = float(100.0 * torch.cat(view_near).mean())
+    return Evaluation(probabilities.numpy(), metrics)
+
+
+def training_loss(head: nn.Module, text: torch.Tensor, feats: torch.Tensor, views: torch.Tensor,
+                  labels: torch.Tensor, config: TrainConfig) -> torch.Tensor:
+    """MATCH: smoothed CE on the referent. LaGOR: L_v (CE per view, averaged over objects) + 0.2 L_s."""
+    referent = F.cross_entropy(head(text, feats), labels, label_smoothing=config.label_smoothing)
+    if not isinstance(head, LagorHead):
+        return referent
+    view_logits = head.view_logits(feats)
+    per_view = F.cross_entropy(view_logits.flatten(0, 2), views.flatten(), reduction="none",
+                               label_smoothing=config.label_smoothing)
+    view_loss = per_view.view(views.shape).mean(dim=(0, 1)).sum()
+    return config.view_loss_weight * view_loss + config.referent_loss_weight * referent
+
+
+def fit(head: nn.Module, spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
+        progress: bool) -> tuple[int, dict, Evaluation]:
+    """Train for the configured epochs; (best epoch, its weights, its validation result)."""
+    train, val = folds["train"], folds["val"]
+    lr = config.lr_lagor if spec.head == "lagor" else config.lr_match
+    optimiser = torch.optim.Adam(head.parameters(), lr=lr)
+    generator = torch.Generator().manual_seed(seed)
+    labelled = torch.nonzero(train.labels != UNLABELLED)[:, 0]
+    candidates = train.object_index.shape[1]
+    best: tuple[int, dict, Evaluation] | None = None
+    epochs = tqdm(range(1, config.epochs + 1), desc=f"{spec.name} seed {seed}", disable=not progress, leave=False)
+    for epoch in epochs:
+        head.train()
+        for rows in labelled[torch.randperm(len(labelled), generator=generator)].split(config.batch_size):
+            views = sample_views(len(rows), candidates, spec.views, generator)
+            text, feats = train.batch(rows, views)
+            loss = training_loss(head, text, feats, views, train.labels[rows], config)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+        current = evaluate(head, val, spec.views, seed)
+        if best is None or current.metrics["all"] > best[2].metrics["all"]:
+            best = (epoch, copy.deepcopy(head.state_dict()), current)
+        epochs.set_postfix(val=f"{current.metrics['all']:.1f}", best=f"{best[2].metrics['all']:.1f}")
+    if best is None:
+        raise ValueError("train.epochs must be at least 1")
+    return best
+
+
+def train_head(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
+               init: nn.Module | None = None, progress: bool = True) -> TrainedHead:
+    """Train one head (zero-shot only evaluates); LaGOR starts from `init`, a trained two-view MATCH."""
+    torch.manual_seed(seed)
+    head = build_head(spec.head, spec.pool, folds["train"].texts.shape[1], config.dropout)
+    if init is not None:
+        head.load_state_dict(init.state_dict(), strict=False)
+    if list(head.parameters()):
+        best_epoch, best_state, best_val = fit(head, spec, folds, config, seed, progress)
+        head.load_state_dict(best_state)
+    else:
+        best_epoch, best_val = 0, evaluate(head, folds["val"], spec.views, seed)
+    head.eval()
+    test = evaluate(head, folds["test"], spec.views, seed) if "test" in folds else None
+    return TrainedHead(spec, seed, head, best_epoch, best_val, test)

@@ -1,0 +1,78 @@
+"""Heads, training and statistics of the grounding models, on synthetic features."""
+
+import numpy as np
+import pytest
+import torch
+
+from snare_ros.models.features import normalise
+from snare_ros.models.heads import LagorHead, MatchHead, ZeroShotHead, build_head
+from snare_ros.models.report import summarise, welch_tests
+from snare_ros.models.synthetic import synthetic_snare
+from snare_ros.models.train import load_config, parse_seeds
+from snare_ros.models.training import RunSpec, TrainConfig, evaluate, train_head
+
+torch.set_num_threads(1)  # the machine is shared; one thread is faster than two contended ones
+
+
+@pytest.fixture(scope="module")
+def folds(tmp_path_factory):
+    data = synthetic_snare(tmp_path_factory.mktemp("snare"), objects=40,
+                           records={"train": 600, "val": 100, "test": 50})
+    return data.load()
+
+
+def test_heads_score_any_number_of_candidates_and_views():
+    text = normalise(torch.randn(2, 512))
+    for head in (ZeroShotHead(), MatchHead(), LagorHead()):
+        for m, n in ((1, 1), (3, 2), (2, 8)):
+            assert head(text, normalise(torch.randn(2, m, n, 512))).shape == (2, m)
+    assert LagorHead().view_logits(torch.randn(2, 3, 2, 512)).shape == (2, 3, 2, 8)
+    with pytest.raises(ValueError, match="pool"):
+        build_head("match", "median")
+
+
+def test_zero_shot_prefers_the_candidate_matching_the_text():
+    text = normalise(torch.randn(1, 512))
+    views = normalise(torch.randn(1, 2, 2, 512))
+    views[0, 1] = text[0]
+    assert ZeroShotHead()(text, views).argmax().item() == 1
+
+
+def test_match_learns_beyond_chance_and_lagor_estimates_views(folds):
+    config = TrainConfig(epochs=3)
+    match = train_head(RunSpec("MATCH two", "match", "two", "max"), folds, config, seed=0, progress=False)
+    assert match.val.metrics["all"] > 60
+    assert set(match.val.metrics) == {"all", "visual", "blind"}
+    lagor = train_head(RunSpec("LaGOR two", "lagor", "two", "max"), folds, TrainConfig(epochs=3, lr_lagor=1e-3),
+                       seed=0, progress=False)
+    assert lagor.val.metrics["view_exact"] > 30  # chance is 12.5
+    assert lagor.val.metrics["view_within_one"] >= lagor.val.metrics["view_exact"]
+    assert lagor.test.probabilities.shape == (8, 50, 2)
+    assert not lagor.test.metrics.get("all")  # test labels are hidden, as in the real release
+
+
+def test_evaluation_is_deterministic_per_seed(folds):
+    head = MatchHead()
+    a = evaluate(head, folds["val"], "two", seed=3).probabilities
+    b = evaluate(head, folds["val"], "two", seed=3).probabilities
+    np.testing.assert_array_equal(a, b)
+
+
+def test_welch_tests_are_bonferroni_corrected():
+    results = {"good": {str(s): {"val": {"all": 80 + 0.1 * s}} for s in range(10)},
+               "bad": {str(s): {"val": {"all": 70 + 0.1 * s}} for s in range(10)},
+               "same": {str(s): {"val": {"all": 70 + 0.1 * ((s + 3) % 10)}} for s in range(10)}}
+    comparisons = [{"better": "good", "worse": "bad", "fold": "val"},
+                   {"better": "same", "worse": "bad", "fold": "val"}]
+    tests = welch_tests(results, comparisons)
+    assert tests[0]["significant"] and tests[0]["difference"] == pytest.approx(10)
+    assert tests[0]["p_bonferroni"] == pytest.approx(2 * tests[0]["p"])
+    assert not tests[1]["significant"]
+    assert summarise(results)["good"]["val"]["all"]["n"] == 10
+
+
+def test_seed_ranges_and_config_overrides(tmp_path):
+    assert parse_seeds("0-9") == list(range(10)) and parse_seeds("1,4-5") == [1, 4, 5]
+    (tmp_path / "c.yaml").write_text("train: {epochs: 50}\n")
+    config = load_config(tmp_path / "c.yaml", ["train.epochs=3", "ship.seed=2"])
+    assert config == {"train": {"epochs": 3}, "ship": {"seed": 2}}
