@@ -30,8 +30,7 @@ def objects_index(out):
 
 
 def facts_of(out):
-    return {i: object_facts(load_object(out, i), {"visible": e["visible"], "countable": e["countable"]})
-            for i, e in objects_index(out).items()}
+    return {i: object_facts(load_object(out, i), e["visible"], e["countable"]) for i, e in objects_index(out).items()}
 
 
 def test_records_and_views_round_trip_through_the_snare_reader(dataset):
@@ -75,7 +74,7 @@ def test_every_written_expression_is_discriminative_and_blind_ones_have_no_colou
 
 
 def test_claims_about_parts_need_a_view_that_shows_them():
-    mug = object_facts(build_object("mug", 0), {"visible": {}, "countable": {}})
+    mug = object_facts(build_object("mug", 0), {}, {})
     other = dict(mug)
     hidden = [c for c in candidate_claims(mug, other, visual=False) if c.role]
     assert hidden == []

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from snare_ros.dataset.snare_format import NUM_VIEWS
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
 from .language import (
@@ -37,6 +38,8 @@ WEIGHTS = {
     False: {"has": 2.0, "count": 2.0, "lacks": 0.8, "shape": 2.0, "bigger": 1.5, "part_bigger": 0.8, "noun": 1.0},
 }
 MISSPELLING_RATE = 0.03
+# Claims about a part that some views hide are favoured, so that one view is often not enough.
+VIEW_DEPENDENT_BOOST = 2.5
 SIZE_WORDS = frozenset({"tall", "short", "low", "narrow", "wide", "flat", "thin", "squat"})
 
 
@@ -93,6 +96,12 @@ class Expression:
     claims: tuple[Claim, ...]
 
 
+def view_dependent(claim: Claim, referent: dict, distractor: dict) -> bool:
+    """Is the claim about a part that some view of its owner (the distractor, for "lacks") hides?"""
+    owner = distractor if claim.kind == "lacks" else referent
+    return bool(claim.role) and len(owner["visible"].get(claim.role, ())) < NUM_VIEWS
+
+
 def discriminative(claims: tuple[Claim, ...], referent: dict, distractor: dict) -> bool:
     return all(c.holds(referent, distractor) for c in claims) and \
         not all(c.holds(distractor, referent) for c in claims)
@@ -129,9 +138,10 @@ def describe(referent: dict, distractor: dict, visual: bool, rng: np.random.Gene
     telling = [c for c in claims if not c.holds(distractor, referent)]
     if not telling:
         return []
+    boosted = {c for c in telling if view_dependent(c, referent, distractor)}
     out: dict[str, Expression] = {}
     for _ in range(count * 10):
-        chosen = compose(telling, claims, visual, rng)
+        chosen = compose(telling, claims, visual, boosted, rng)
         text = realise(chosen, referent, rng)
         out.setdefault(text, Expression(text, visual, chosen))
         if len(out) == count:
@@ -139,17 +149,19 @@ def describe(referent: dict, distractor: dict, visual: bool, rng: np.random.Gene
     return list(out.values())
 
 
-def weighted_pick(claims: list[Claim], visual: bool, rng: np.random.Generator) -> Claim:
-    weights = np.array([WEIGHTS[visual].get(c.kind, 0.1) for c in claims])
+def weighted_pick(claims: list[Claim], visual: bool, boosted: set[Claim], rng: np.random.Generator) -> Claim:
+    weights = np.array([WEIGHTS[visual].get(c.kind, 0.1) * (VIEW_DEPENDENT_BOOST if c in boosted else 1.0)
+                        for c in claims])
     return claims[int(rng.choice(len(claims), p=weights / weights.sum()))]
 
 
-def compose(telling: list[Claim], claims: list[Claim], visual: bool, rng: np.random.Generator) -> tuple[Claim, ...]:
+def compose(telling: list[Claim], claims: list[Claim], visual: bool, boosted: set[Claim],
+            rng: np.random.Generator) -> tuple[Claim, ...]:
     """One telling claim, sometimes a second, often the noun, sometimes a common detail for length."""
-    chosen = [weighted_pick(telling, visual, rng)]
+    chosen = [weighted_pick(telling, visual, boosted, rng)]
     others = [c for c in telling if compatible(c, chosen)]
     if others and rng.random() < (0.12 if visual else 0.35):
-        chosen.append(weighted_pick(others, visual, rng))
+        chosen.append(weighted_pick(others, visual, boosted, rng))
     nouns = [c for c in claims if c.kind == "noun"]
     if not any(c.kind == "noun" for c in chosen) and rng.random() < (0.7 if visual else 0.4):
         chosen.append(nouns[int(rng.integers(len(nouns)))])

@@ -65,7 +65,7 @@ def plan_objects(preset: Preset, seed: int) -> list[PlannedObject]:
 
 
 def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
-    """Render the views of every planned object not rendered yet; returns id -> visibility record."""
+    """Render the views of every planned object not rendered yet; returns id -> {camera, part_pixels}."""
     views_dir = out_dir / "views"
     views_dir.mkdir(parents=True, exist_ok=True)
     progress = out_dir / PROGRESS_FILE
@@ -82,17 +82,16 @@ def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, see
             views = renderer.render(model, camera)
             for i, crop in enumerate(views.crops):
                 cv2.imwrite(str(views_dir / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
-            visible, countable = visible_views(model, views.part_pixels)
-            entry = {"object_id": obj.object_id, "camera": asdict(camera), "visible": visible, "countable": countable}
+            entry = {"object_id": obj.object_id, "camera": asdict(camera), "part_pixels": views.part_pixels.tolist()}
             log.write(json.dumps(entry) + "\n")
             log.flush()
             done[obj.object_id] = entry
     return done
 
 
-def object_facts(model: ObjectModel, rendered: dict) -> dict:
-    return {**model.attributes, "category": model.category, "visible": rendered["visible"],
-            "countable": rendered["countable"]}
+def object_facts(model: ObjectModel, visible: dict[str, list[int]], countable: dict[str, list[int]]) -> dict:
+    """What expressions are checked against: the attributes plus which views show each part."""
+    return {**model.attributes, "category": model.category, "visible": visible, "countable": countable}
 
 
 def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed: int
@@ -140,16 +139,17 @@ def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int
     planned = plan_objects(preset, seed)
     rendered = render_all(out, planned, image_size, seed)
     models = {o.object_id: build_object(o.category, o.seed) for o in planned}
-    facts = {i: object_facts(m, rendered[i]) for i, m in models.items()}
+    visibility = {i: visible_views(m, np.asarray(rendered[i]["part_pixels"])) for i, m in models.items()}
+    facts = {i: object_facts(m, *visibility[i]) for i, m in models.items()}
     by_fold = write_expressions(planned, facts, seed)
     for fold, pairs in by_fold.items():
         save_records(out / f"{fold}.json", [r for r, _ in pairs])
     objects = {o.object_id: {"category": o.category, "fold": o.fold, "seed": o.seed,
-                             "attributes": models[o.object_id].attributes, "visible": rendered[o.object_id]["visible"],
-                             "countable": rendered[o.object_id]["countable"],
-                             "camera": rendered[o.object_id]["camera"]} for o in planned}
+                             "attributes": models[o.object_id].attributes, "visible": visibility[o.object_id][0],
+                             "countable": visibility[o.object_id][1], "camera": rendered[o.object_id]["camera"]}
+               for o in planned}
     (out / "objects.json").write_text(json.dumps(objects, indent=1))
-    summary = summarise(planned, by_fold)
+    summary = summarise(planned, by_fold, facts)
     if gallery:
         write_gallery(out, planned, by_fold)
     summary["seconds"] = round(time.time() - start, 1)

@@ -21,6 +21,7 @@ from snare_ros.sim.objects import ObjectModel, spawn_object
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
 MIN_PART_PIXELS = 12
+MIN_SHARE_OF_BEST_VIEW = 0.3
 
 
 @dataclass(frozen=True)
@@ -92,8 +93,14 @@ class ViewRenderer:
 
 
 def visible_views(model: ObjectModel, part_pixels: np.ndarray) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
-    """Per counted role: the views that show some of its parts, and the views that show all of them."""
-    seen = part_pixels >= MIN_PART_PIXELS
+    """Per counted role: the views that show some of its parts, and the views that show all of them.
+
+    A part counts as shown in a view when it has at least MIN_PART_PIXELS pixels there and at least
+    MIN_SHARE_OF_BEST_VIEW of the pixels it has in its best view: a sliver of a handle peeking out
+    from behind a mug is not a handle one can see.
+    """
+    pixels = np.asarray(part_pixels)
+    seen = (pixels >= MIN_PART_PIXELS) & (pixels >= MIN_SHARE_OF_BEST_VIEW * pixels.max(axis=0, keepdims=True))
     some: dict[str, list[int]] = {}
     every: dict[str, list[int]] = {}
     for role in model.attributes["parts"]:

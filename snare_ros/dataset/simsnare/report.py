@@ -9,7 +9,7 @@ import numpy as np
 
 from snare_ros.dataset.snare_format import NUM_VIEWS, Record, view_key
 
-from .expressions import Expression
+from .expressions import Expression, view_dependent
 from .language import COLOR_WORDS, SHAPE_WORDS
 
 GALLERY_ROWS = 14
@@ -21,8 +21,15 @@ def words(text: str) -> list[str]:
     return [w.strip(".,").lower() for w in text.split()]
 
 
-def summarise(planned: list, by_fold: dict[str, list[tuple[Record, Expression]]]) -> dict:
-    """Fold table (categories, objects, expressions) and, per expression type, word shares and length."""
+def hidden_in_some_view(record: Record, expression: Expression, facts: dict[str, dict]) -> bool:
+    """Does the expression name a part that some view of the object it is about does not show?"""
+    referent, distractor = facts[record.objects[record.ans]], facts[record.objects[1 - record.ans]]
+    return any(view_dependent(c, referent, distractor) for c in expression.claims)
+
+
+def summarise(planned: list, by_fold: dict[str, list[tuple[Record, Expression]]], facts: dict[str, dict]) -> dict:
+    """Fold table (categories, objects, expressions) and, per expression type, word shares, length and
+    the share naming a part that some views hide."""
     folds = {}
     for fold, pairs in by_fold.items():
         members = [o for o in planned if o.fold == fold]
@@ -30,14 +37,16 @@ def summarise(planned: list, by_fold: dict[str, list[tuple[Record, Expression]]]
                        "expressions": len(pairs), "visual": sum(r.visual for r, _ in pairs),
                        "blind": sum(not r.visual for r, _ in pairs)}
     types = {}
-    every = [r for pairs in by_fold.values() for r, _ in pairs]
     for name, visual in (("visual", True), ("blind", False)):
-        texts = [words(r.annotation) for r in every if r.visual == visual]
+        chosen = [(r, e) for pairs in by_fold.values() for r, e in pairs if r.visual == visual]
+        texts = [words(r.annotation) for r, _ in chosen]
         n = max(len(texts), 1)
         types[name] = {"expressions": len(texts),
                        "color_word_share": round(sum(any(w in COLOR_WORDS for w in t) for t in texts) / n, 3),
                        "shape_word_share": round(sum(any(w in SHAPE_WORDS for w in t) for t in texts) / n, 3),
-                       "mean_words": round(sum(len(t) for t in texts) / n, 2)}
+                       "mean_words": round(sum(len(t) for t in texts) / n, 2),
+                       "part_hidden_in_some_view_share": round(
+                           sum(hidden_in_some_view(r, e, facts) for r, e in chosen) / n, 3)}
     return {"folds": folds, "types": types}
 
 
@@ -49,10 +58,10 @@ def format_summary(summary: dict) -> str:
         totals += values
         lines.append(f"{fold:<8}" + "".join(f"{v:>{w}}" for v, w in zip(values, (11, 9, 13, 8, 7), strict=True)))
     lines.append(f"{'total':<8}" + "".join(f"{v:>{w}}" for v, w in zip(totals, (11, 9, 13, 8, 7), strict=True)))
-    lines.append(f"\n{'type':<8}{'colour words':>14}{'shape words':>13}{'mean words':>12}")
+    lines.append(f"\n{'type':<8}{'colour words':>14}{'shape words':>13}{'mean words':>12}{'part hidden in a view':>23}")
     for name, row in summary["types"].items():
         lines.append(f"{name:<8}{row['color_word_share']:>14.1%}{row['shape_word_share']:>13.1%}"
-                     f"{row['mean_words']:>12.2f}")
+                     f"{row['mean_words']:>12.2f}{row['part_hidden_in_some_view_share']:>23.1%}")
     return "\n".join(lines)
 
 
