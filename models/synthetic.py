@@ -57,3 +57,62 @@ def synthetic_snare(root: str | Path, objects: int = 60, records: dict[str, int]
     write_feature_file(data.image_features, image)
     write_feature_file(data.text_features, text)
     return data
+
+
+COLOURS = {"red": (200, 40, 40), "green": (40, 170, 60), "blue": (40, 70, 200), "yellow": (220, 200, 40)}
+SHAPES = ("box", "ball", "cone")
+
+
+def draw_view(colour: tuple[int, int, int], shape: str, view: int, size: int) -> np.ndarray:
+    """A crop-style image (grey background): the shape in its colour, with a dark mark that moves with the view."""
+    import cv2
+
+    from snare_ros.crops import BACKGROUND_RGB
+
+    image = np.empty((size, size, 3), np.uint8)
+    image[:] = BACKGROUND_RGB
+    c, r = size // 2, size // 3
+    if shape == "box":
+        cv2.rectangle(image, (c - r, c - r), (c + r, c + r), colour, -1)
+    elif shape == "ball":
+        cv2.circle(image, (c, c), r, colour, -1)
+    else:
+        cv2.fillPoly(image, [np.array([[c, c - r], [c - r, c + r], [c + r, c + r]])], colour)
+    angle = 2 * np.pi * view / NUM_VIEWS
+    mark = (int(c + 0.6 * r * np.cos(angle)), int(c + 0.6 * r * np.sin(angle)))
+    cv2.circle(image, mark, max(1, size // 12), (20, 20, 20), -1)
+    return image
+
+
+def synthetic_simsnare(root: str | Path, objects_per_kind: int = 2, records: dict[str, int] | None = None,
+                       size: int = 64, seed: int = 0) -> dict[str, Path]:
+    """A tiny SimSNARE-layout set: views/<id>-<6..13>.png and {train,val,test}.json (all labelled).
+
+    Objects are coloured shapes; visual expressions name the colour, blind ones the shape.
+    """
+    import cv2
+
+    records = records or {"train": 120, "val": 40, "test": 40}
+    rng = np.random.default_rng(seed)
+    root = Path(root)
+    (root / "views").mkdir(parents=True, exist_ok=True)
+    kinds = [(colour, shape) for colour in COLOURS for shape in SHAPES]
+    objects = {f"{k:08x}{i:024x}": kinds[k] for k in range(len(kinds)) for i in range(objects_per_kind)}
+    for obj, (colour, shape) in objects.items():
+        for v in range(NUM_VIEWS):
+            rgb = draw_view(COLOURS[colour], shape, v, size)
+            cv2.imwrite(str(root / "views" / f"{view_key(obj, v)}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    ids = sorted(objects)
+    paths = {}
+    for fold, count in records.items():
+        fold_records = []
+        for _ in range(count):
+            a, b = (ids[i] for i in rng.choice(len(ids), 2, replace=False))
+            while objects[a] == objects[b]:
+                b = ids[rng.integers(len(ids))]
+            ans, visual = int(rng.integers(2)), bool(rng.integers(2))
+            colour, shape = objects[(a, b)[ans]]
+            fold_records.append(Record(f"a {colour} thing" if visual else f"the {shape}", (a, b), ans, visual))
+        paths[fold] = root / f"{fold}.json"
+        save_records(paths[fold], fold_records)
+    return paths
