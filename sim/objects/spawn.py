@@ -8,6 +8,8 @@ import pybullet as p
 from .model import ObjectModel
 
 BODY_DENSITY_KG_M3 = 300.0
+FILL_FRACTION = 0.5  # of a part's bounding box; a cheap stand-in for its volume
+MIN_PART_MASS_KG = 0.005
 DROP_CLEARANCE_M = 0.001
 
 
@@ -27,8 +29,7 @@ def spawn_object(client_id: int, model: ObjectModel, xy: tuple[float, float], ya
                                            physicsClientId=client_id))
         collisions.append(p.createCollisionShape(p.GEOM_MESH, vertices=np.asarray(part.mesh.vertices).tolist(),
                                                  physicsClientId=client_id))
-        hull_volume = float(part.mesh.convex_hull.volume)
-        masses.append(max(hull_volume * BODY_DENSITY_KG_M3, 0.005))
+        masses.append(max(float(np.prod(part.mesh.extents)) * FILL_FRACTION * BODY_DENSITY_KG_M3, MIN_PART_MASS_KG))
         centres.append(np.asarray(part.mesh.bounds).mean(axis=0).tolist())
     links = len(model.parts) - 1
     return p.createMultiBody(

@@ -48,9 +48,12 @@ class ObjectViews:
 class ViewRenderer:
     """One private DIRECT client, reused for every object it renders."""
 
-    def __init__(self, image_size: int = DEFAULT_CROP_SIZE, camera: CameraSpec | None = None) -> None:
+    def __init__(self, image_size: int = DEFAULT_CROP_SIZE, camera: CameraSpec | None = None,
+                 full_frame: bool = False) -> None:
+        """full_frame renders the robot camera's whole image instead of the window (same crops, slower)."""
         self.image_size = image_size
-        self.focal_px = (camera or CameraSpec()).focal_px
+        self.camera = camera or CameraSpec()
+        self.full_frame = full_frame
         self.client = p.connect(p.DIRECT)
 
     def close(self) -> None:
@@ -62,6 +65,15 @@ class ViewRenderer:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def frame(self, radius: float, distance: float) -> tuple[int, int, float]:
+        """Image width, height and vertical FOV (degrees): a square window just around an object of
+        this bounding radius at the robot camera's focal length, or the robot camera's whole frame."""
+        if self.full_frame:
+            return self.camera.width, self.camera.height, self.camera.vertical_fov_deg
+        focal = self.camera.focal_px
+        window = int(min(2 * math.ceil(1.1 * focal * radius / (distance - radius)), self.camera.height))
+        return window, window, math.degrees(2 * math.atan(window / 2 / focal))
+
     def render(self, model: ObjectModel, camera: ViewCamera) -> ObjectViews:
         p.resetSimulation(physicsClientId=self.client)
         body = spawn_object(self.client, model, (0.0, 0.0), 0.0)
@@ -71,9 +83,8 @@ class ViewRenderer:
         elevation = math.radians(camera.elevation_deg)
         eye = [-camera.distance * math.cos(elevation), 0.0, target[2] + camera.distance * math.sin(elevation)]
         view = p.computeViewMatrix(eye, target, [0, 0, 1])
-        window = int(min(2 * math.ceil(1.1 * self.focal_px * radius / (camera.distance - radius)), 480))
-        fov = math.degrees(2 * math.atan(window / 2 / self.focal_px))
-        projection = p.computeProjectionMatrixFOV(fov, 1.0, 0.05, 2.0)
+        width, height, fov = self.frame(radius, camera.distance)
+        projection = p.computeProjectionMatrixFOV(fov, width / height, 0.05, 2.0)
         crops, pixels = [], np.zeros((NUM_VIEWS, len(model.parts)), np.int64)
         for i in range(NUM_VIEWS):
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
@@ -81,11 +92,11 @@ class ViewRenderer:
             yaw = math.radians(180.0 - i * VIEW_STEP_DEG)
             p.resetBasePositionAndOrientation(body, [0, 0, 0], p.getQuaternionFromEuler([0, 0, yaw]),
                                               physicsClientId=self.client)
-            _, _, rgba, _, seg = p.getCameraImage(window, window, view, projection, renderer=p.ER_TINY_RENDERER,
+            _, _, rgba, _, seg = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER,
                                                   flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
                                                   physicsClientId=self.client)
-            rgb = np.asarray(rgba, np.uint8).reshape(window, window, 4)[..., :3]
-            seg = np.asarray(seg, np.int64).reshape(window, window)
+            rgb = np.asarray(rgba, np.uint8).reshape(height, width, 4)[..., :3]
+            seg = np.asarray(seg, np.int64).reshape(height, width)
             on = (seg >= 0) & ((seg & ((1 << 24) - 1)) == body)
             crops.append(square_crop(rgb, on, self.image_size))
             pixels[i] = np.bincount(seg[on] >> 24, minlength=len(model.parts))[:len(model.parts)]
