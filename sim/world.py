@@ -14,8 +14,8 @@ from .panda import HAND_LINK, IkTolerance, Panda, UnreachableError
 from .scene import Scene, SceneObject, spawn_primitive
 
 PHYSICS_HZ = 240
-TABLE_SIZE = (1.0, 1.2, 0.05)
-TABLE_CENTRE = (0.45, 0.0)
+TABLE_SIZE = (0.8, 1.2, 0.05)
+TABLE_CENTRE = (0.55, 0.0)  # the Panda stands on its own pedestal behind the table edge
 GRASP_OFFSET = 0.105  # panda_hand to the fingertips' grasp point, along the hand's z axis
 
 

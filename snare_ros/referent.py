@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import random
+import time
 import unicodedata
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -13,6 +16,27 @@ from snare_ros.dataset.snare_format import NUM_VIEWS
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
 POLICIES = ("fixed", "random", "next-best-view")
+
+
+class Status(IntEnum):
+    """The outcome of one request; the same numbers as snare_msgs/GroundingResult's STATUS_* constants."""
+
+    OK = 0
+    UNSURE = 1
+    BAD_EXPRESSION = 2
+    NO_OBJECTS = 3
+    SINGLE_OBJECT = 4
+    VANTAGE_UNREACHABLE = 5
+    CAMERA_TIMEOUT = 6
+    ERROR = 7
+
+
+class RequestError(Exception):
+    """A request ends early with this status and message."""
+
+    def __init__(self, status: Status, message: str) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 class ExpressionError(ValueError):
@@ -102,3 +126,170 @@ def debug_image(rgb: np.ndarray, boxes: dict[int, tuple[int, int, int, int]], pr
     cv2.putText(out, banner.encode("ascii", "replace").decode(), (6, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
                 (255, 255, 255), 1, cv2.LINE_AA)
     return out
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    """One segmented object in one view: its stable id, masked square crop, world centroid and image box."""
+
+    id: int
+    crop: np.ndarray
+    position: tuple[float, float, float]
+    box: tuple[int, int, int, int]
+
+
+class Robot(Protocol):
+    """What the selector needs of a robot: the ROS node and the in-process benchmark both provide it."""
+
+    def move(self, vantage: str) -> bool:
+        """Bring the camera to vantage; False when the arm cannot."""
+
+    def look(self) -> list[SeenObject]:
+        """The objects of the first segmented view taken after the call; RequestError on a silent camera."""
+
+
+@dataclass
+class Answer:
+    """Everything the grounder reports about one request."""
+
+    expression: str
+    status: Status = Status.OK
+    message: str = ""
+    chosen_id: int = 0
+    chosen_position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    candidate_ids: list[int] = field(default_factory=list)
+    probabilities: list[float] = field(default_factory=list)
+    estimated_views: list[int] = field(default_factory=list)
+    vantages: list[str] = field(default_factory=list)
+    last_view: list[SeenObject] = field(default_factory=list)
+    perception_time: float = 0.0
+    motion_time: float = 0.0
+    model_time: float = 0.0
+
+
+@dataclass
+class Observations:
+    """Per candidate id: its crops' features, one per view that showed it, and its latest world position."""
+
+    features: dict[int, list[np.ndarray]] = field(default_factory=dict)
+    positions: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SelectorConfig:
+    num_views: int = 2
+    policy: str = "fixed"
+    initial_vantage: str = "initial"
+    fixed_vantage: str = "left_high"
+    second_vantages: tuple[str, ...] = ("left_high", "right_high")
+    # Azimuths (degrees) of the vantage points, for next-best-view's predictions; unknown ones count as 0.
+    azimuths: dict[str, float] = field(default_factory=dict)
+    confidence_threshold: float = 0.6
+    stop_confidence: float = 0.9
+    max_expression_chars: int = 1000
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ValueError(f"view_policy must be one of {', '.join(POLICIES)}, got {self.policy!r}")
+
+
+class ReferentSelector:
+    """The grounder's procedure: look, decide, look again from a chosen vantage, decide, report."""
+
+    def __init__(self, model, config: SelectorConfig, seed: int = 0) -> None:
+        self.model, self.config, self.rng = model, config, random.Random(seed)
+        self.options = {n: config.azimuths.get(n, 0.0) for n in config.second_vantages}
+
+    def answer(self, expression: str, robot: Robot) -> Answer:
+        """Exactly one Answer for every expression, whatever goes wrong."""
+        answer = Answer(expression=expression[:self.config.max_expression_chars])
+        try:
+            self._answer(answer, robot)
+        except RequestError as failure:
+            answer.status, answer.message = failure.status, str(failure)
+        except Exception as err:  # every request must get its answer
+            answer.status, answer.message = Status.ERROR, f"internal error: {err!r}"
+        return answer
+
+    def _answer(self, answer: Answer, robot: Robot) -> None:
+        try:
+            answer.expression = clean_expression(answer.expression, self.config.max_expression_chars)
+        except ExpressionError as err:
+            raise RequestError(Status.BAD_EXPRESSION, str(err)) from err
+        notes: list[str] = []
+        if not self._move(robot, self.config.initial_vantage, answer):
+            notes.append(f"could not go to {self.config.initial_vantage}: first look from where the camera is")
+        seen = Observations()
+        self._look(robot, answer, seen, self.config.initial_vantage)
+        features = seen.features
+        if not features:
+            raise RequestError(Status.NO_OBJECTS, "no object is visible on the table")
+        if len(features) == 1:
+            self._choose(answer, seen, np.ones(1), np.full((1, 1), -1))
+            raise RequestError(Status.SINGLE_OBJECT,
+                               f"only object {answer.candidate_ids[0]} is visible: nothing to choose between")
+        text = self._timed(answer, lambda: self.model.encode_text([answer.expression])[0])
+        decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
+        refused: list[str] = []
+        while len(answer.vantages) < self.config.num_views:
+            here = self.config.azimuths.get(answer.vantages[-1], 0.0)
+            choice = choose_vantage(self.config.policy, self.options, answer.vantages + refused,
+                                    here, decision.estimated_views, decision.confidence,
+                                    self.config.stop_confidence, self.rng, self.config.fixed_vantage)
+            if choice.name is None:
+                notes.append(choice.reason)
+                break
+            if not self._move(robot, choice.name, answer):
+                refused.append(choice.name)
+                answer.status = Status.VANTAGE_UNREACHABLE
+                notes.append(f"vantage {choice.name} unreachable: answered from {len(answer.vantages)} view(s)")
+                if self.config.policy == "fixed" or len(refused) >= 2:
+                    break
+                continue
+            self._look(robot, answer, seen, choice.name)
+            decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
+        self._choose(answer, seen, decision.probabilities, decision.estimated_views)
+        if answer.status == Status.OK and decision.confidence < self.config.confidence_threshold:
+            answer.status = Status.UNSURE
+        answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + notes)
+
+    def _move(self, robot: Robot, vantage: str, answer: Answer) -> bool:
+        tick = time.monotonic()
+        try:
+            return robot.move(vantage)
+        finally:
+            answer.motion_time += time.monotonic() - tick
+
+    def _look(self, robot: Robot, answer: Answer, seen: Observations, vantage: str) -> None:
+        """Add a view's crops of the candidates (every object, on the first look) to seen."""
+        tick = time.monotonic()
+        view = robot.look()
+        answer.perception_time += time.monotonic() - tick
+        present = [o for o in view if not answer.vantages or o.id in seen.features]
+        if present:
+            crops = self._timed(answer, lambda: self.model.encode_images([o.crop for o in present]))
+            for obj, feature in zip(present, crops, strict=True):
+                seen.features.setdefault(obj.id, []).append(feature)
+                seen.positions[obj.id] = obj.position
+        answer.candidate_ids = list(seen.features)
+        answer.vantages.append(vantage)
+        answer.last_view = view
+
+    def _choose(self, answer: Answer, seen: Observations, probabilities: np.ndarray, views: np.ndarray) -> None:
+        answer.chosen_id = answer.candidate_ids[int(np.argmax(probabilities))]
+        answer.chosen_position = tuple(float(v) for v in seen.positions[answer.chosen_id])
+        answer.probabilities = [float(p) for p in probabilities]
+        answer.estimated_views = [int(v) for v in np.asarray(views).flatten()]
+
+    def _timed(self, answer: Answer, work):
+        tick = time.monotonic()
+        try:
+            return work()
+        finally:
+            answer.model_time += time.monotonic() - tick
+
+
+def stack_views(features: dict[int, list[np.ndarray]]) -> np.ndarray:
+    """[M, N, D]: every candidate's views, its last one repeated where a later view missed it."""
+    n = max(len(f) for f in features.values())
+    return np.stack([np.stack(f + [f[-1]] * (n - len(f))) for f in features.values()])

@@ -1,0 +1,68 @@
+"""Robot episodes in one process: the simulated Panda, the segmenter and the selector, without ROS.
+
+The nodes run the same library code across processes; this is the fast path for the robot-episode
+benchmark and for tests of the selector against the real simulator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from snare_ros.perception import ObjectTracker, Segmenter
+from snare_ros.referent import SeenObject
+from snare_ros.sim.panda import UnreachableError
+from snare_ros.sim.world import SimWorld
+
+
+@dataclass
+class RobotTimes:
+    """Wall seconds spent per kind of work, and metres the camera travelled."""
+
+    rendering: float = 0.0
+    segmentation: float = 0.0
+    motion: float = 0.0
+    travel_m: float = 0.0
+    moves: int = 0
+    refused: list[str] = field(default_factory=list)
+
+
+class SimRobot:
+    """The Robot protocol of snare_ros.referent over an in-process SimWorld and Segmenter."""
+
+    def __init__(self, world: SimWorld, segmenter: Segmenter | None = None, tolerance_m: float = 0.04) -> None:
+        self.world = world
+        self.segmenter = segmenter or Segmenter()
+        self.tracker = ObjectTracker(tolerance_m)
+        self.times = RobotTimes()
+
+    def new_scene(self) -> None:
+        """Forget object ids and timings: the next look starts a new episode."""
+        self.tracker.reset()
+        self.times = RobotTimes()
+
+    def move(self, vantage: str) -> bool:
+        tick = time.monotonic()
+        start = self.world.camera_pose().position
+        try:
+            self.world.move_camera(self.world.vantage_pose(vantage))
+        except (KeyError, UnreachableError):
+            self.times.refused.append(vantage)
+            return False
+        finally:
+            self.times.motion += time.monotonic() - tick
+        moved = float(((self.world.camera_pose().position - start) ** 2).sum() ** 0.5)
+        self.times.travel_m += moved
+        self.times.moves += moved > 0.01
+        return True
+
+    def look(self) -> list[SeenObject]:
+        tick = time.monotonic()
+        frame = self.world.capture()
+        self.times.rendering += time.monotonic() - tick
+        tick = time.monotonic()
+        view = self.segmenter.segment(frame.rgb, frame.depth, self.world.config.camera.matrix, frame.camera_pose)
+        ids = self.tracker.assign([d.anchor for d in view.detections])
+        self.times.segmentation += time.monotonic() - tick
+        return [SeenObject(i, d.crop, tuple(float(v) for v in d.centroid), d.box)
+                for i, d in zip(ids, view.detections, strict=True)]
