@@ -17,43 +17,53 @@ from snare_ros.dataset.snare_format import NUM_VIEWS, Record, save_records, view
 from .features import FeatureData, write_feature_file
 
 
-def synthetic_snare(root: str | Path, objects: int = 60, records: dict[str, int] | None = None, dim: int = 512,
-                    seed: int = 0, single_object_val_records: int = 2, categories: int = 6) -> FeatureData:
-    """Write amt/folds_adversarial/{train,val,test}.json and the two feature files under root."""
+def synthetic_features(objects: int = 60, records: dict[str, int] | None = None, dim: int = 512, seed: int = 0,
+                       single_object_val_records: int = 2, categories: int = 6
+                       ) -> tuple[dict[str, list[Record]], dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(fold -> records, image features, text features), in memory."""
     records = records or {"train": 400, "val": 120, "test": 120}
     rng = np.random.default_rng(seed)
-    root = Path(root)
     ids = [f"{rng.integers(2**63):016x}{i:016x}" for i in range(objects)]
     category = np.arange(objects) % categories
     prototype = rng.normal(size=(categories, dim))
     identity = prototype[category] + 0.5 * rng.normal(size=(objects, dim))
     view_direction = rng.normal(size=(NUM_VIEWS, dim))
-    image = {view_key(o, v): 0.5 * identity[i] + rng.normal(size=dim) + 0.7 * view_direction[v]
+    noise = rng.normal(size=(objects, NUM_VIEWS, dim))
+    image = {view_key(o, v): 0.5 * identity[i] + noise[i, v] + 0.7 * view_direction[v]
              for i, o in enumerate(ids) for v in range(NUM_VIEWS)}
     text: dict[str, np.ndarray] = {}
-    folds: dict[str, Path] = {}
-    split = {"train": ids[: objects // 2], "val": ids[objects // 2: 3 * objects // 4], "test": ids[3 * objects // 4:]}
+    split = {"train": np.arange(objects // 2), "val": np.arange(objects // 2, 3 * objects // 4),
+             "test": np.arange(3 * objects // 4, objects)}
+    folds: dict[str, list[Record]] = {}
     for fold, count in records.items():
-        fold_records = []
+        folds[fold] = []
         for k in range(count):
-            a, b = rng.choice(len(split[fold]), 2, replace=False)
-            while category[ids.index(split[fold][a])] == category[ids.index(split[fold][b])]:
-                b = rng.integers(len(split[fold]))
+            a, b = rng.choice(split[fold], 2, replace=False)
+            while category[a] == category[b]:
+                b = rng.choice(split[fold])
             ans = int(rng.integers(2))
-            referent = ids.index(split[fold][(a, b)[ans]])
+            referent = (a, b)[ans]
             annotation = f"object {referent} phrasing {k}"
             text[annotation] = prototype[category[referent]] + rng.normal(size=dim)
-            pair = (split[fold][a], split[fold][b])
+            pair = (ids[a], ids[b])
             if fold == "test":
-                fold_records.append(Record(annotation, pair))
+                folds[fold].append(Record(annotation, pair))
             elif fold == "val" and k < single_object_val_records:
-                fold_records.append(Record(annotation, (pair[ans],), 0, bool(k % 2)))
+                folds[fold].append(Record(annotation, (pair[ans],), 0, bool(k % 2)))
             else:
-                fold_records.append(Record(annotation, pair, ans, bool(k % 2)))
-        folds[fold] = root / "amt" / "folds_adversarial" / f"{fold}.json"
-        folds[fold].parent.mkdir(parents=True, exist_ok=True)
-        save_records(folds[fold], fold_records)
-    data = FeatureData(folds, root / "shapenet-clipViT32-frames.json.gz", root / "langfeat-512-clipViT32.json.gz")
+                folds[fold].append(Record(annotation, pair, ans, bool(k % 2)))
+    return folds, image, text
+
+
+def synthetic_snare(root: str | Path, **kwargs) -> FeatureData:
+    """Write amt/folds_adversarial/{train,val,test}.json and the two feature files under root."""
+    folds, image, text = synthetic_features(**kwargs)
+    root = Path(root)
+    paths = {fold: root / "amt" / "folds_adversarial" / f"{fold}.json" for fold in folds}
+    for fold, path in paths.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_records(path, folds[fold])
+    data = FeatureData(paths, root / "shapenet-clipViT32-frames.json.gz", root / "langfeat-512-clipViT32.json.gz")
     write_feature_file(data.image_features, image)
     write_feature_file(data.text_features, text)
     return data
