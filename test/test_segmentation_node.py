@@ -1,0 +1,213 @@
+"""The segmenter in a real process: against the sim executable, and against frames this test publishes."""
+
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+from sensor_msgs.msg import CameraInfo, Image
+from snare_msgs.action import MoveToVantage
+from snare_msgs.msg import SegmentedView
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
+
+from snare_ros import qos
+from snare_ros.launcher import ProcessGroup, config_dir
+from snare_ros.probe import Probe
+from snare_ros.ros_io import camera_info, image_to_numpy, numpy_to_image, pose_to_msg
+from snare_ros.sim.scene import Scene
+from snare_ros.sim.world import SimWorld
+
+SCENE_FILE = config_dir() / "scenes" / "two_blocks.json"
+OBJECTS = "/snare/objects"
+
+
+def views_after(probe, count: int, what: str, timeout: float = 60) -> list[SegmentedView]:
+    box = probe.inbox[OBJECTS]
+    start = len(box)
+    probe.spin_until(lambda: len(box) >= start + count, timeout, what)
+    return box[start:]
+
+
+def object_positions() -> dict[str, np.ndarray]:
+    return {o.name: np.array([o.x, o.y]) for o in Scene.load(SCENE_FILE).objects}
+
+
+def ids_by_object(view: SegmentedView) -> dict[str, int]:
+    """Each scene object's id in view: the object whose centroid is nearest (and within 4 cm)."""
+    found = {}
+    for name, xy in object_positions().items():
+        nearest = min(view.objects, key=lambda o: np.hypot(o.centroid.x - xy[0], o.centroid.y - xy[1]))
+        assert np.hypot(nearest.centroid.x - xy[0], nearest.centroid.y - xy[1]) < 0.04
+        found[name] = nearest.id
+    return found
+
+
+@pytest.fixture(scope="class")
+def probe(ros, tmp_path_factory):
+    with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
+        group.start("sim", {"scene_file": str(SCENE_FILE), "real_time_factor": 4.0, "rate_hz": 5.0})
+        group.start("segmenter")
+        p = Probe()
+        p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
+        p.subscribe(PoseStamped, "/wrist_camera/pose", qos.SENSOR)
+        p.moves = ActionClient(p.node, MoveToVantage, "/arm/move_to_vantage")
+        p.reset = p.node.create_client(Trigger, "/segmenter/reset")
+        views_after(p, 2, "two segmented views")
+        yield p
+        p.close()
+
+
+@pytest.fixture(scope="class")
+def rig(ros, tmp_path_factory):
+    """The segmenter alone, fed by frames this test publishes."""
+    with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
+        node = group.start("segmenter")
+        p = Probe("frame_source")
+        p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
+        p.publishers = {name: p.node.create_publisher(msg_type, topic, qos.SENSOR) for name, (msg_type, topic) in {
+            "color": (Image, "/wrist_camera/color/image_raw"), "depth": (Image, "/wrist_camera/depth/image_raw"),
+            "info": (CameraInfo, "/wrist_camera/color/camera_info"), "pose": (PoseStamped, "/wrist_camera/pose"),
+        }.items()}
+        p.spin_until(lambda: all(pub.get_subscription_count() > 0 for pub in p.publishers.values()), 60,
+                     "the segmenter's subscriptions")
+        p.log = node.log
+        world = SimWorld()
+        world.move_camera(world.vantage_pose("initial"))
+        p.world, p.frame = world, world.capture()
+        yield p
+        world.close()
+        p.close()
+
+class TestAgainstTheSim:
+    def test_views_carry_each_object_with_mask_crop_and_world_box(self, probe):
+        view = probe.inbox[OBJECTS][-1]
+        assert sorted(o.id for o in view.objects) == [1, 2]
+        assert ids_by_object(view)
+        for obj in view.objects:
+            mask = image_to_numpy(obj.mask)
+            assert mask.shape == (480, 640) and obj.mask.encoding == "mono8"
+            assert int((mask == 255).sum()) == obj.pixel_count
+            ys, xs = np.nonzero(mask)
+            assert (obj.box.x_offset, obj.box.y_offset) == (xs.min(), ys.min())
+            assert (obj.crop.width, obj.crop.height, obj.crop.encoding) == (224, 224, "rgb8")
+            assert not obj.truncated
+        tall = max(view.objects, key=lambda o: o.extent.z)
+        assert tall.extent.z == pytest.approx(0.12, abs=0.01)  # the red box
+
+    def test_each_view_has_its_frame_stamp_and_camera_pose(self, probe):
+        views = views_after(probe, 2, "two fresh views")
+        poses = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose for m in probe.inbox["/wrist_camera/pose"]}
+        matched = [v for v in views if (v.header.stamp.sec, v.header.stamp.nanosec) in poses]
+        assert matched, "no view carries the stamp of a camera frame"
+        for view in matched:
+            assert view.header.frame_id == "wrist_camera_optical_frame"
+            assert view.camera_pose == poses[(view.header.stamp.sec, view.header.stamp.nanosec)]
+
+    def test_ids_survive_moving_the_camera(self, probe):
+        before = ids_by_object(probe.inbox[OBJECTS][-1])
+        assert probe.moves.wait_for_server(timeout_sec=10)
+        handle = probe.wait_future(probe.moves.send_goal_async(MoveToVantage.Goal(vantage="left")), 10, "acceptance")
+        result = probe.wait_future(handle.get_result_async(), 60, "the move")
+        assert result.result.success, result.result.message
+        moved = result.result.camera_pose.position
+        views = views_after(probe, 3, "views after the move")
+        last = views[-1]
+        assert np.hypot(last.camera_pose.position.x - moved.x, last.camera_pose.position.y - moved.y) < 0.01
+        assert ids_by_object(last) == before
+
+    def test_reset_forgets_the_objects(self, probe):
+        assert probe.reset.wait_for_service(timeout_sec=10)
+        response = probe.wait_future(probe.reset.call_async(Trigger.Request()), 10, "the reset")
+        assert response.success and response.message.startswith("forgot 2 objects")
+        assert sorted(o.id for o in views_after(probe, 1, "a view after the reset")[-1].objects) == [1, 2]
+
+
+class TestGroundTruthMode:
+    def test_masks_are_the_sims_body_masks(self, ros, tmp_path_factory):
+        with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
+            group.start("sim", {"scene_file": str(SCENE_FILE), "rate_hz": 5.0, "publish_segmentation": True})
+            group.start("segmenter", {"ground_truth": True})
+            p = Probe()
+            p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
+            segmentations = p.subscribe(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
+            view = views_after(p, 2, "two ground-truth views")[-1]
+            body_ids = image_to_numpy(next(m for m in segmentations if m.header.stamp == view.header.stamp))
+            p.close()
+        assert len(view.objects) == 2
+        for obj in view.objects:
+            mask = image_to_numpy(obj.mask) == 255
+            bodies = np.unique(body_ids[mask])
+            assert len(bodies) == 1 and (mask == (body_ids == bodies[0])).all()
+
+
+class TestBadInput:
+    """Frames published by this test: the segmenter runs alone."""
+
+    def publish(self, rig, rgb=None, depth=None, info=None) -> Header:
+        header = Header(frame_id="wrist_camera_optical_frame")
+        header.stamp = rig.node.get_clock().now().to_msg()
+        rig.publishers["color"].publish(numpy_to_image(rig.frame.rgb if rgb is None else rgb, "rgb8", header))
+        depth_msg = depth if isinstance(depth, Image) else numpy_to_image(
+            rig.frame.depth if depth is None else depth, "32FC1", header)
+        depth_msg.header = header
+        rig.publishers["depth"].publish(depth_msg)
+        if info is not None:
+            info.header = header
+        rig.publishers["info"].publish(info or camera_info(rig.world.config.camera, header))
+        rig.publishers["pose"].publish(PoseStamped(header=Header(stamp=header.stamp, frame_id="world"),
+                                                   pose=pose_to_msg(rig.frame.camera_pose)))
+        return header
+
+    def wait_for_view_of(self, rig, header: Header, timeout: float = 30) -> SegmentedView:
+        box = rig.inbox[OBJECTS]
+        rig.spin_until(lambda: any(v.header.stamp == header.stamp for v in box), timeout, "the view of a good frame")
+        return next(v for v in box if v.header.stamp == header.stamp)
+
+    def test_an_empty_table_gives_a_view_with_no_objects(self, rig):
+        view = self.wait_for_view_of(rig, self.publish(rig))
+        assert list(view.objects) == []
+
+    def test_nan_zero_and_far_depth_still_give_a_view(self, rig):
+        depth = rig.frame.depth.copy()
+        depth[:100], depth[100:200], depth[200:240] = np.nan, 0.0, 1e6
+        assert list(self.wait_for_view_of(rig, self.publish(rig, depth=depth)).objects) == []
+
+    @pytest.mark.parametrize(("kind", "reason"), [
+        ("depth_size", "depth image is (320, 240) but colour is (640, 480)"),
+        ("depth_encoding", "need rgb8 colour and 32FC1 depth, got rgb8 and 16UC1"),
+        ("info_size", "camera info is for 320x240 but the colour image is 640x480"),
+    ])
+    def test_a_mismatched_frame_is_logged_once_and_skipped(self, rig, kind, reason):
+        info = None
+        depth = rig.frame.depth
+        if kind == "depth_size":
+            depth = depth[::2, ::2]
+        elif kind == "depth_encoding":
+            depth = Image(height=480, width=640, encoding="16UC1", step=1280, data=bytes(640 * 480 * 2))
+        else:
+            info = camera_info(rig.world.config.camera)
+            info.width, info.height = 320, 240
+        bad = [self.publish(rig, depth=depth, info=info)]
+        rig.spin_until(lambda: reason in rig.log.read_text(), 30, "the reason in the log")
+        bad.append(self.publish(rig, depth=depth, info=info))
+        settled = time.monotonic() + 0.5
+        rig.spin_until(lambda: time.monotonic() > settled, 5, "the second bad frame")
+        good = self.wait_for_view_of(rig, self.publish(rig))  # the node is still there
+        assert good.objects == []
+        assert not {(h.stamp.sec, h.stamp.nanosec) for h in bad} & {
+            (v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS]}
+        assert rig.log.read_text().count(reason) == 1
+
+    def test_frames_faster_than_processing_drop_the_oldest(self, rig):
+        already = len(rig.inbox[OBJECTS])
+        headers = []
+        for _ in range(12):
+            headers.append(self.publish(rig))
+            time.sleep(0.005)
+        self.wait_for_view_of(rig, headers[-1])
+        settled = time.monotonic() + 1.0
+        rig.spin_until(lambda: time.monotonic() > settled, 5, "stragglers")
+        published = {(v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS][already:]}
+        assert len(published) < len(headers)
