@@ -66,8 +66,11 @@ def tilted_cylinder(radius: float, start: tuple[float, float, float], end: tuple
 
 def keep_side(mesh: trimesh.Trimesh, normal: tuple[float, float, float], origin: tuple[float, float, float]
               ) -> trimesh.Trimesh:
-    """The faces whose centres lie on the normal's side of the plane (cuts a torus into a handle)."""
-    side = (mesh.triangles_center - np.asarray(origin)) @ np.asarray(normal, float) > 0
-    kept = trimesh.Trimesh(mesh.vertices, mesh.faces[side], process=False)
+    """The faces whose centres lie on the normal's side of the plane (cuts a torus into an arch)."""
+    return keep_faces(mesh, (mesh.triangles_center - np.asarray(origin)) @ np.asarray(normal, float) > 0)
+
+
+def keep_faces(mesh: trimesh.Trimesh, keep: np.ndarray) -> trimesh.Trimesh:
+    kept = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False)
     kept.remove_unreferenced_vertices()
     return kept

@@ -158,12 +158,15 @@ def add_handles(b: Builder, recipe: VesselRecipe, outer: list[tuple[float, float
 
 
 def side_loop(outer: list[tuple[float, float]], height: float, side: int, size: float) -> trimesh.Trimesh:
-    """A C-shaped handle on the +y (side=1) or -y side, cut where it enters the body."""
+    """A C-shaped handle on the +y (side=1) or -y side, cut where it enters the body's wall (at each
+    height, so that no piece shows inside a flared cup)."""
     zc = height * 0.55
     r = radius_at(outer, zc)
     major = min(height * size, 0.8 * r)
     loop = meshes.loop_handle(major, max(0.0025, major * 0.14), (0, side * (r + major * 0.55), zc), normal="x")
-    return meshes.keep_side(loop, [0, side, 0], [0, side * (r - 0.001), 0])
+    centres = loop.triangles_center
+    rs, zs = np.asarray(outer).T
+    return meshes.keep_faces(loop, side * centres[:, 1] > np.interp(centres[:, 2], zs, rs) - 0.001)
 
 
 def add_label(b: Builder, outer: list[tuple[float, float]], height: float, square: bool) -> None:

@@ -33,7 +33,7 @@ SIZE_RATIO = 1.2
 PART_SIZE_RATIO = 1.3
 COLOR_KINDS = frozenset({"color", "not_color", "mono", "also_color", "part_color"})
 WEIGHTS = {
-    True: {"color": 4.0, "part_color": 2.0, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
+    True: {"color": 5.0, "part_color": 1.2, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
            "count": 0.6, "lacks": 0.3, "shape": 0.8, "bigger": 0.5, "part_bigger": 0.2, "noun": 1.0},
     False: {"has": 2.0, "count": 2.0, "lacks": 0.8, "shape": 2.0, "bigger": 1.5, "part_bigger": 0.8, "noun": 1.0},
 }
@@ -160,13 +160,13 @@ def compose(telling: list[Claim], claims: list[Claim], visual: bool, boosted: se
     """One telling claim, sometimes a second, often the noun, sometimes a common detail for length."""
     chosen = [weighted_pick(telling, visual, boosted, rng)]
     others = [c for c in telling if compatible(c, chosen)]
-    if others and rng.random() < (0.12 if visual else 0.35):
+    if others and rng.random() < (0.1 if visual else 0.45):
         chosen.append(weighted_pick(others, visual, boosted, rng))
     nouns = [c for c in claims if c.kind == "noun"]
     if not any(c.kind == "noun" for c in chosen) and rng.random() < (0.7 if visual else 0.4):
         chosen.append(nouns[int(rng.integers(len(nouns)))])
     details = [c for c in claims if c.kind in ("shape", "has") and compatible(c, chosen)]
-    if details and rng.random() < (0.05 if visual else 0.3):
+    if details and rng.random() < (0.05 if visual else 0.35):
         chosen.append(details[int(rng.integers(len(details)))])
     return tuple(chosen)
 
@@ -283,7 +283,7 @@ def add_phrase(ph: Phrases, claim: Claim, claims: tuple[Claim, ...], counts: dic
 def arrange(ph: Phrases, rng: np.random.Generator) -> str:
     """Put the phrases in one of several word orders."""
     noun = ph.noun
-    modifiers = ph.comparatives + ph.adjectives + ph.colors
+    modifiers = ph.comparatives + ph.adjectives + ([" and ".join(ph.colors)] if ph.colors else [])
     withs = " and ".join(ph.withs)
     tail = " ".join(filter(None, [" ".join(ph.after), f"with {withs}" if withs else "", ", ".join(ph.negations)]))
     if not noun and not modifiers and ph.withs and not ph.after and rng.random() < 0.5:
@@ -298,7 +298,7 @@ def arrange(ph: Phrases, rng: np.random.Generator) -> str:
     if ph.comparatives or noun in GENERIC_NOUNS:
         det = "the" if rng.random() < 0.8 else ""
     else:
-        det = pick(("", "", "", "a", "the"), rng)
+        det = pick(("", "", "", "", "a", "the"), rng)
     if det == "a":
         det = article(" ".join(modifiers + [noun]))
     return " ".join(filter(None, [det, " ".join(modifiers), noun, tail]))

@@ -67,11 +67,9 @@ def format_summary(summary: dict) -> str:
 
 def write_gallery(out_dir: Path, planned: list, by_fold: dict[str, list[tuple[Record, Expression]]]) -> Path:
     """Rows of objects (one per category, folds mixed) by their 8 views, each with two expressions."""
-    chosen, seen = [], set()
-    for obj in planned[::max(1, len(planned) // (GALLERY_ROWS * 3))]:
-        if obj.category not in seen and len(chosen) < GALLERY_ROWS:
-            chosen.append(obj)
-            seen.add(obj.category)
+    first_of_category = list({o.category: o for o in reversed(planned)}.values())[::-1]
+    per_fold = {f: [o for o in first_of_category if o.fold == f] for f in ("train", "val", "test")}
+    chosen = [o for fold, objs in per_fold.items() for o in objs[:GALLERY_ROWS // 2 if fold == "train" else 4]]
     about = {}
     for pairs in by_fold.values():
         for record, _ in pairs:
