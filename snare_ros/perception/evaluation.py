@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import colorsys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,8 +11,11 @@ from scipy.optimize import linear_sum_assignment
 
 from snare_ros.sim.camera import Frame
 from snare_ros.sim.scene import SHAPES, Scene, SceneObject
+from snare_ros.sim.world import SimWorld
 
 from .geometry import valid_depth, world_points
+from .segmenter import Segmenter
+from .tracking import ObjectTracker
 
 # Where the objects are placed: around the workspace centre, in view from every named vantage.
 AREA_X = (0.40, 0.60)
@@ -95,3 +99,52 @@ def match_masks(predicted: list[np.ndarray], truth: list[np.ndarray]) -> list[tu
             iou[i, j] = (p & t).sum() / union if union else 0.0
     rows, cols = linear_sum_assignment(-iou)
     return [(int(r), int(c), float(iou[r, c])) for r, c in zip(rows, cols, strict=True) if iou[r, c] > 0]
+
+
+@dataclass(frozen=True)
+class ViewResult:
+    vantage: str
+    predicted: int  # instances found
+    visible: int  # objects the view shows with at least min_pixels pixels
+    ious: list[float]  # per visible object, 0 where nothing matched it
+    centroid_errors: list[float]  # metres, per matched object
+    seconds: float  # segmentation and id assignment
+
+
+@dataclass(frozen=True)
+class SceneResult:
+    views: list[ViewResult]
+    same_id: int  # objects matched in the first and in a later view that kept their id
+    changed_id: int
+
+
+def evaluate_scene(world: SimWorld, segmenter: Segmenter, scene: Scene, vantages: list[str],
+                   tolerance_m: float) -> SceneResult:
+    """Segment scene from each vantage in turn, as the node does, and compare with pybullet's truth."""
+    bodies = list(world.load_scene(scene).values())
+    tracker = ObjectTracker(tolerance_m)
+    intrinsics = world.config.camera.matrix
+    first_ids: dict[int, int] = {}
+    same = changed = 0
+    views = []
+    for index, vantage in enumerate(vantages):
+        world.move_camera(world.vantage_pose(vantage))
+        frame = world.capture()
+        start = time.perf_counter()
+        detections = segmenter.segment(frame.rgb, frame.depth, intrinsics, frame.camera_pose).detections
+        ids = tracker.assign([d.anchor for d in detections])
+        seconds = time.perf_counter() - start
+        truth = visible_truth(frame, intrinsics, bodies, segmenter.config.split.min_pixels)
+        matches = match_masks([d.mask for d in detections], [t.mask for t in truth])
+        iou_of = {t: iou for _, t, iou in matches}
+        for d, t, _ in matches:
+            body = truth[t].body
+            if index == 0:
+                first_ids[body] = ids[d]
+            elif body in first_ids:
+                same += first_ids[body] == ids[d]
+                changed += first_ids[body] != ids[d]
+        views.append(ViewResult(vantage, len(detections), len(truth), [iou_of.get(t, 0.0) for t in range(len(truth))],
+                                [float(np.linalg.norm(detections[d].centroid - truth[t].centroid))
+                                 for d, t, _ in matches], seconds))
+    return SceneResult(views, same, changed)
