@@ -35,18 +35,18 @@ class ContrastiveConfig:
 def load_view_images(views_dir: str | Path, object_ids: list[str], resolution: int,
                      cache_dir: str | Path | None = None) -> np.ndarray:
     """[O, 8, r, r, 3] uint8 from views/<id>-<6..13>.png, resized as encode_images resizes crops."""
-    digest = hashlib.sha256("|".join([str(views_dir), str(resolution), *object_ids]).encode()).hexdigest()[:16]
+    paths = [Path(views_dir) / f"{view_key(o, v)}.png" for o in object_ids for v in range(NUM_VIEWS)]
+    stamps = [f"{p}:{p.stat().st_mtime_ns}" if p.is_file() else str(p) for p in paths]
+    digest = hashlib.sha256("|".join([str(resolution), *stamps]).encode()).hexdigest()[:16]
     cache = Path(cache_dir) / f"views-{digest}.npy" if cache_dir else None
     if cache is not None and cache.is_file():
         return np.load(cache)
     images = np.empty((len(object_ids), NUM_VIEWS, resolution, resolution, 3), np.uint8)
-    for i, obj in enumerate(tqdm(object_ids, desc="loading views", leave=False)):
-        for v in range(NUM_VIEWS):
-            path = Path(views_dir) / f"{view_key(obj, v)}.png"
-            bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-            if bgr is None:
-                raise FileNotFoundError(f"{path}: view image missing or unreadable")
-            images[i, v] = resize_crops([cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)], resolution)[0]
+    for i, path in enumerate(tqdm(paths, desc="loading views", leave=False)):
+        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise FileNotFoundError(f"{path}: view image missing or unreadable")
+        images[i // NUM_VIEWS, i % NUM_VIEWS] = resize_crops([cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)], resolution)[0]
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)
         np.save(cache, images)

@@ -18,10 +18,8 @@ from snare_ros.dataset.snare_format import NUM_VIEWS, load_records, view_key
 
 from .contrastive import load_view_images
 from .encoders import MiniLMCNNEncoder
-from .features import FeatureData, file_fingerprint, write_feature_file
+from .features import IMAGE_FILE, TEXT_FILE, FeatureData, file_fingerprint, write_feature_file
 
-IMAGE_FILE = "image_features.json.gz"
-TEXT_FILE = "text_features.json.gz"
 BATCH = 256
 
 

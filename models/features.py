@@ -20,6 +20,8 @@ import torch
 from snare_ros.dataset.snare_format import NUM_VIEWS, Record, load_records, view_key
 
 UNLABELLED = -1
+IMAGE_FILE = "image_features.json.gz"
+TEXT_FILE = "text_features.json.gz"
 
 
 def read_feature_file(path: str | Path) -> dict[str, np.ndarray]:
@@ -134,8 +136,11 @@ class FeatureData:
 
     @classmethod
     def from_config(cls, config: dict) -> FeatureData:
-        return cls(folds={name: Path(p) for name, p in config["folds"].items()},
-                   image_features=Path(config["image_features"]), text_features=Path(config["text_features"]))
+        """Explicit feature files (real SNARE), or a features_dir our extraction writes (SimSNARE)."""
+        folds = {name: Path(p) for name, p in config["folds"].items()}
+        if "features_dir" in config:
+            return cls(folds, Path(config["features_dir"]) / IMAGE_FILE, Path(config["features_dir"]) / TEXT_FILE)
+        return cls(folds, Path(config["image_features"]), Path(config["text_features"]))
 
     def fingerprint(self) -> str:
         return file_fingerprint([*self.folds.values(), self.image_features, self.text_features])

@@ -72,11 +72,29 @@ class GroundingModel:
 
 def build_encoder(spec: dict, path: Path) -> Encoder | MiniLMCNNEncoder:
     kind = spec.get("kind")
-    if kind == MiniLMCNNEncoder.kind:
-        return MiniLMCNNEncoder(int(spec["resolution"]))
-    if kind == ClipEncoder.kind:
-        return ClipEncoder(spec["path"])
+    try:
+        if kind == MiniLMCNNEncoder.kind:
+            return MiniLMCNNEncoder(int(spec["resolution"]))
+        if kind == ClipEncoder.kind:
+            return ClipEncoder(spec["path"])
+    except (KeyError, TypeError, ValueError) as err:
+        raise CheckpointError(f"{path}: encoder description {spec} is invalid: {err!r}") from err
     raise CheckpointError(f"{path}: unknown encoder kind {kind!r}")
+
+
+def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
+    """The head stored under `kind` in a read checkpoint, in eval mode."""
+    heads = meta.get("heads", {})
+    if kind not in heads:
+        raise CheckpointError(f"{path}: has no {kind!r} head (it holds {sorted(heads)})")
+    try:
+        spec = heads[kind]
+        head = build_head(spec["kind"], spec["pool"], int(spec["dim"]))
+    except (KeyError, TypeError, ValueError) as err:
+        raise CheckpointError(f"{path}: description of head {kind!r} is invalid: {err!r}") from err
+    if list(head.parameters()):
+        load_module_weights(path, head, f"heads.{kind}", tensors)
+    return head.eval()
 
 
 def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lagor") -> GroundingModel:
@@ -85,19 +103,8 @@ def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lago
     if head not in HEAD_KINDS:
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {head!r}")
     meta, tensors = read_checkpoint(path)
-    heads = meta.get("heads", {})
-    if head not in heads:
-        raise CheckpointError(f"{path}: has no {head!r} head (it holds {sorted(heads)})")
-    try:
-        spec = heads[head]
-        model_head = build_head(spec["kind"], spec["pool"], int(spec["dim"]))
-        encoder = build_encoder(meta["encoder"], path)
-    except (KeyError, TypeError, ValueError) as err:
-        if isinstance(err, CheckpointError):
-            raise
-        raise CheckpointError(f"{path}: head or encoder description is invalid: {err!r}") from err
+    model_head = load_head(path, head, meta, tensors)
+    encoder = build_encoder(meta.get("encoder", {}), path)
     if isinstance(encoder, nn.Module):
         load_module_weights(path, encoder, "encoder", tensors)
-    if list(model_head.parameters()):
-        load_module_weights(path, model_head, f"heads.{head}", tensors)
     return GroundingModel(encoder, model_head, meta)

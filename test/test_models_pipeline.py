@@ -11,6 +11,7 @@ import yaml
 from snare_ros.crops import square_crop
 from snare_ros.models import load_grounding_model
 from snare_ros.models.checkpoint import read_checkpoint
+from snare_ros.models.evaluate import evaluate_checkpoint
 from snare_ros.models.synthetic import COLOURS, draw_view, synthetic_simsnare, synthetic_snare
 from snare_ros.models.train import main
 
@@ -114,3 +115,8 @@ def test_real_snare_layout_trains_evaluates_and_writes_leaderboard(tmp_path):
     assert first["pred_ans"] in (0, 1) and len(first["objects"]) == 2
     meta, _ = read_checkpoint(tmp_path / "out" / "checkpoint.pt")
     assert meta["encoder"]["kind"] == "clip" and meta["heads"]["match"]["row"] == "MATCH one"
+    evaluated = evaluate_checkpoint(tmp_path / "out" / "checkpoint.pt", data, seed=0,
+                                    leaderboard=tmp_path / "board")
+    trained = results["MATCH one"]["0"]["val"]["all"]
+    assert abs(evaluated["match"]["val"]["all"] - trained) < 2.0  # float16 storage moves few decisions
+    assert (tmp_path / "board" / "lagor_test_results.json").is_file()
