@@ -12,6 +12,7 @@ import threading
 import time
 from collections import deque
 
+import numpy as np
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -23,6 +24,7 @@ from snare_msgs.msg import GroundingResult, SegmentedView
 from std_msgs.msg import Header, String
 
 from snare_ros import qos
+from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.referent import (
     POLICIES,
@@ -71,8 +73,8 @@ class GrounderNode(Node):
         self.colours: deque[Image] = deque(maxlen=8)
         self.seen = threading.Condition()
         self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.RESULTS, callback_group=group)
-        self.create_subscription(Image, "/wrist_camera/color/image_raw", self.colours.append, qos.SENSOR,
-                                 callback_group=group)
+        self.create_subscription(Image, "/wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
+                                 qos.SENSOR, callback_group=group)
         self.create_subscription(String, "/snare/expression", self.on_expression, qos.RESULTS, callback_group=group)
         self.result_pub = self.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
         self.debug_pub = self.create_publisher(Image, "/snare/debug_image", qos.SENSOR)
@@ -89,9 +91,12 @@ class GrounderNode(Node):
         from snare_ros.models import load_grounding_model
 
         try:
-            return load_grounding_model(checkpoint or None, head=head)
+            model = load_grounding_model(checkpoint or None, head=head)
         except (OSError, ValueError) as err:
             raise ParameterError(f"cannot load the grounding model: {err}") from err
+        model.encode_text(["warm up"])  # encoders load lazily: pay for it now, not in the first answer
+        model.encode_images([np.full((DEFAULT_CROP_SIZE, DEFAULT_CROP_SIZE, 3), 128, np.uint8)])
+        return model
 
     # Callbacks only hand over.
     def on_view(self, msg: SegmentedView) -> None:
@@ -114,6 +119,8 @@ class GrounderNode(Node):
             start = time.monotonic()
             self.last_view = None
             answer = self.get_selector().answer(text, self)
+            if not self.context.ok():
+                return
             self.publish(request_id, answer, time.monotonic() - start)
 
     def get_selector(self) -> ReferentSelector:
