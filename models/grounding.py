@@ -9,6 +9,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from snare_ros.dataset.snare_format import NUM_VIEWS
+
 from .checkpoint import CheckpointError, load_module_weights, read_checkpoint
 from .encoders import ClipEncoder, Encoder, MiniLMCNNEncoder
 from .features import normalise
@@ -51,6 +53,12 @@ class GroundingModel:
     def encode_images(self, crops: list[np.ndarray]) -> np.ndarray:
         """[K, 512] from HxWx3 uint8 crops made by snare_ros.crops.square_crop."""
         return self.encoder.encode_images(crops)
+
+    def view_gain(self, steps: int) -> float:
+        """Accuracy points (validation fold) that a second view `steps` x 45 degrees from the first adds over
+        one view, for this head: how a next-best-view policy can rank vantage points before moving."""
+        gains = self.meta.get("heads", {}).get(self.head_kind, {}).get("second_view_gain", {})
+        return float(gains.get(str(steps % NUM_VIEWS), 0.0))
 
     @torch.no_grad()
     def decide(self, text_feature: np.ndarray, image_features: np.ndarray) -> Decision:

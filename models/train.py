@@ -5,7 +5,8 @@
 
 Writes to the config's output folder: results.json (per seed), summary.json, table.md, plot.png,
 leaderboard/<row>_test_results.json and checkpoint.pt (encoder + the ship seed's heads); --ship copies
-the checkpoint (e.g. to models/checkpoints/default.pt).
+the checkpoint (e.g. to models/checkpoints/default.pt). All are rewritten after every seed, so an
+interrupted run leaves valid outputs for the seeds it finished.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from .encoders import MiniLMCNNEncoder
 from .extract import extract_features
 from .features import FeatureData, FeatureFold
 from .report import leaderboard_predictions, markdown_table, plot, summarise, welch_tests, write_json
-from .training import VIEW_SETS, RunSpec, TrainConfig, TrainedHead, train_head
+from .training import VIEW_SETS, RunSpec, TrainConfig, TrainedHead, second_view_gains, train_head
 
 STAGES = ("encoder", "features", "heads")
 
@@ -84,23 +85,39 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
 
 
 def run_seed(rows: list[RunSpec], folds: dict[str, FeatureFold], train: TrainConfig, seed: int,
-             progress: bool) -> dict[str, TrainedHead]:
-    trained: dict[str, TrainedHead] = {}
+             progress: bool) -> dict[str, tuple[TrainedHead, float]]:
+    """Every row for one seed: (trained head, seconds it took)."""
+    trained: dict[str, tuple[TrainedHead, float]] = {}
     for spec in rows:
-        init = trained[spec.init].head if spec.init else None
-        trained[spec.name] = train_head(spec, folds, train, seed, init, progress)
+        start = time.perf_counter()
+        init = trained[spec.init][0].head if spec.init else None
+        trained[spec.name] = (train_head(spec, folds, train, seed, init, progress), time.perf_counter() - start)
     return trained
 
 
 def seed_record(trained: TrainedHead, seconds: float) -> dict:
-    out = {"val": trained.val.metrics, "best_epoch": trained.best_epoch, "seconds": seconds}
+    out = {"val": trained.val.metrics, "best_epoch": trained.best_epoch, "seconds": round(seconds, 2)}
     if trained.test is not None:
         out["test"] = trained.test.metrics
     return out
 
 
+def write_report(out_dir: Path, config: dict, results: dict, seeds: list[int], fingerprint: str,
+                 command: str) -> tuple[str, dict]:
+    """summary.json, table.md and plot.png for the seeds done so far; (table, summary)."""
+    summary = summarise(results)
+    tests = welch_tests(results, config.get("comparisons", []))
+    write_json(out_dir / "summary.json", {"summary": summary, "tests": tests, "seeds": seeds,
+                                          "data_fingerprint": fingerprint, "command": command})
+    table = markdown_table(config["rows"], summary, tests, config.get("name", "results"))
+    (out_dir / "table.md").write_text(table)
+    plot(config["rows"], summary, out_dir / "plot.png")
+    return table, summary
+
+
 def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniLMCNNEncoder | None,
-                    trained: dict[str, TrainedHead], summary: dict, fingerprint: str, command: str) -> None:
+                    trained: dict[str, TrainedHead], gains: dict[str, dict], summary: dict, fingerprint: str,
+                    command: str) -> None:
     """Encoder + the chosen rows' heads of one seed, with the configuration, data and metrics."""
     heads_meta, modules = {}, {}
     for kind, row in config["ship"]["heads"].items():
@@ -108,7 +125,7 @@ def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniL
         heads_meta[kind] = {"kind": t.spec.head, "pool": t.spec.pool, "views": t.spec.views, "dim": t.head.dim,
                             "row": row, "seed": t.seed, "best_epoch": t.best_epoch,
                             "val": t.val.metrics, "test": t.test.metrics if t.test else {},
-                            "over_seeds": summary.get(row, {})}
+                            "second_view_gain": gains[kind], "over_seeds": summary.get(row, {})}
         if list(t.head.parameters()):
             modules[f"heads.{kind}"] = t.head
     if encoder is not None:
@@ -145,32 +162,26 @@ def main(argv: list[str] | None = None) -> int:
     seeds = parse_seeds(args.seeds)
     ship_seed = int(config["ship"].get("seed", seeds[0]))
     results: dict[str, dict[str, dict]] = {r.name: {} for r in rows}
-    summary: dict = {}
-    for seed in seeds:
-        start = time.perf_counter()
+    fingerprint, shipped, table = data.fingerprint(), None, ""
+    for done, seed in enumerate(seeds, start=1):
         trained = run_seed(rows, folds, train, seed, progress)
-        seconds = (time.perf_counter() - start) / len(rows)
-        for name, t in trained.items():
+        for name, (t, seconds) in trained.items():
             results[name][str(seed)] = seed_record(t, seconds)
         write_json(out_dir / "results.json", results)
-        summary = summarise(results)
-        if seed == ship_seed or seed == seeds[0]:
-            shipped = trained
-            for name, t in trained.items():
+        table, summary = write_report(out_dir, config, results, seeds[:done], fingerprint, command)
+        if shipped is None or seed == ship_seed:
+            shipped = {name: t for name, (t, _) in trained.items()}
+            gains = {kind: second_view_gains(shipped[row].head, folds["val"], seed)
+                     for kind, row in config["ship"]["heads"].items()}
+            for name, t in shipped.items():
                 if t.test is not None and not folds["test"].labelled:
                     write_json(out_dir / "leaderboard" / f"{name.replace(' ', '_')}_test_results.json",
                                leaderboard_predictions(folds["test"], t.test, VIEW_SETS[t.spec.views]))
-    tests = welch_tests(results, config.get("comparisons", []))
-    write_json(out_dir / "summary.json", {"summary": summary, "tests": tests, "seeds": seeds,
-                                          "data_fingerprint": data.fingerprint(), "command": command})
-    table = markdown_table(config["rows"], summary, tests, config.get("name", "results"))
-    (out_dir / "table.md").write_text(table)
-    plot(config["rows"], summary, out_dir / "plot.png")
-    ship_checkpoint(out_dir / "checkpoint.pt", config, encoder_spec, encoder, shipped, summary,
-                    data.fingerprint(), command)
-    if args.ship:
-        args.ship.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(out_dir / "checkpoint.pt", args.ship)
+        ship_checkpoint(out_dir / "checkpoint.pt", config, encoder_spec, encoder, shipped, gains, summary,
+                        fingerprint, command)
+        if args.ship:
+            args.ship.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(out_dir / "checkpoint.pt", args.ship)
     print(table)
     return 0
 

@@ -42,6 +42,7 @@ class TrainConfig:
     batch_size: int = 64
     lr_match: float = 1e-3
     lr_lagor: float = 5e-5
+    lr_view: float | None = None  # LaGOR's view estimator; None = lr_lagor, as the authors train it
     dropout: float = 0.1
     label_smoothing: float = 0.1
     view_loss_weight: float = 1.0
@@ -67,8 +68,9 @@ class TrainedHead:
 
 
 def sample_views(batch: int, candidates: int, view_set: str, generator: torch.Generator,
-                 start: int | None = None) -> torch.Tensor:
-    """View indices [B, M, n]: the start view (random unless given), then distinct random views."""
+                 start: int | None = None, second_offset: int | None = None) -> torch.Tensor:
+    """View indices [B, M, n]: the start view (random unless given), then a different view (random, or
+    second_offset 45-degree steps on from the start)."""
     count = VIEW_SETS[view_set]
     if count == NUM_VIEWS:
         return torch.arange(NUM_VIEWS).expand(batch, candidates, NUM_VIEWS)
@@ -78,7 +80,10 @@ def sample_views(batch: int, candidates: int, view_set: str, generator: torch.Ge
         first = torch.full((batch, candidates), start)
     if count == 1:
         return first[..., None]
-    offset = torch.randint(1, NUM_VIEWS, (batch, candidates), generator=generator)
+    if second_offset is None:
+        offset = torch.randint(1, NUM_VIEWS, (batch, candidates), generator=generator)
+    else:
+        offset = torch.full((batch, candidates), second_offset)
     return torch.stack([first, (first + offset) % NUM_VIEWS], dim=-1)
 
 
@@ -98,14 +103,15 @@ def accuracy_split(correct: torch.Tensor, visual: torch.Tensor) -> dict[str, flo
 
 
 @torch.no_grad()
-def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int) -> Evaluation:
+def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int,
+             second_offset: int | None = None) -> Evaluation:
     """Run the fold once per starting view; view-estimation accuracy too when the head has one."""
     head.eval()
     candidates = fold.object_index.shape[1]
     passes, view_hits, view_near = [], [], []
     for start in range(NUM_VIEWS):
         generator = torch.Generator().manual_seed(1000 * seed + start)
-        views = sample_views(len(fold), candidates, view_set, generator, start)
+        views = sample_views(len(fold), candidates, view_set, generator, start, second_offset)
         probs = []
         for rows in torch.arange(len(fold)).split(EVAL_BATCH):
             text, feats = fold.batch(rows, views[rows])
@@ -125,6 +131,12 @@ def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int) -> Ev
     return Evaluation(probabilities.numpy(), metrics)
 
 
+def second_view_gains(head: nn.Module, fold: FeatureFold, seed: int) -> dict[str, float]:
+    """Accuracy points a second view k = 1..7 steps (of 45 degrees) from the first adds over one view."""
+    single = evaluate(head, fold, "one", seed).metrics["all"]
+    return {str(k): evaluate(head, fold, "two", seed, k).metrics["all"] - single for k in range(1, NUM_VIEWS)}
+
+
 def training_loss(head: nn.Module, text: torch.Tensor, feats: torch.Tensor, views: torch.Tensor,
                   labels: torch.Tensor, config: TrainConfig) -> torch.Tensor:
     """MATCH: smoothed CE on the referent. LaGOR: L_v (CE per view, averaged over objects) + 0.2 L_s."""
@@ -138,12 +150,18 @@ def training_loss(head: nn.Module, text: torch.Tensor, feats: torch.Tensor, view
     return config.view_loss_weight * view_loss + config.referent_loss_weight * referent
 
 
+def parameter_groups(head: nn.Module, config: TrainConfig) -> list[dict]:
+    if not isinstance(head, LagorHead):
+        return [{"params": head.parameters(), "lr": config.lr_match}]
+    return [{"params": head.scorer.parameters(), "lr": config.lr_lagor},
+            {"params": head.view_estimator.parameters(), "lr": config.lr_view or config.lr_lagor}]
+
+
 def fit(head: nn.Module, spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
         progress: bool) -> tuple[int, dict, Evaluation]:
     """Train for the configured epochs; (best epoch, its weights, its validation result)."""
     train, val = folds["train"], folds["val"]
-    lr = config.lr_lagor if spec.head == "lagor" else config.lr_match
-    optimiser = torch.optim.Adam(head.parameters(), lr=lr)
+    optimiser = torch.optim.Adam(parameter_groups(head, config))
     generator = torch.Generator().manual_seed(seed)
     labelled = torch.nonzero(train.labels != UNLABELLED)[:, 0]
     candidates = train.object_index.shape[1]

@@ -50,10 +50,10 @@ def test_simsnare_run_writes_table_results_and_plot(simsnare_output):
     assert set(results["LaGOR two"]) == {"0", "1"}
     assert {"view_exact", "view_within_one"} <= set(results["LaGOR two"]["0"]["test"])
     table = (out / "table.md").read_text()
-    assert "| MATCH one | one |" in table and "Bonferroni over 7 tests" in table
+    assert "| MATCH one | one |" in table and "Bonferroni over 6 tests" in table
     assert (out / "plot.png").stat().st_size > 1000
     summary = json.loads((out / "summary.json").read_text())
-    assert len(summary["tests"]) == 7 and summary["seeds"] == [0, 1]
+    assert len(summary["tests"]) == 6 and summary["seeds"] == [0, 1]
     assert (simsnare_output / "features" / "image_features.json.gz").is_file()
 
 
@@ -96,6 +96,10 @@ def test_shipped_checkpoint_describes_itself(simsnare_output):
     assert meta["heads"]["lagor"]["row"] == "LaGOR two" and "view_exact" in meta["heads"]["lagor"]["test"]
     assert len(meta["data_fingerprint"]) == 16 and "--seeds 0-1" in meta["reproduce"]
     assert all(t.dtype in (torch.float16, torch.int64) for t in tensors.values())
+    gains = meta["heads"]["lagor"]["second_view_gain"]
+    assert sorted(gains) == [str(k) for k in range(1, 8)]
+    model = load_grounding_model(simsnare_output / "shipped.pt")
+    assert model.view_gain(11) == pytest.approx(gains["3"]) and model.view_gain(0) == 0.0
 
 
 def test_real_snare_layout_trains_evaluates_and_writes_leaderboard(tmp_path):

@@ -10,8 +10,10 @@ data:
   views: data/simsnare/views
   features_dir: data/features/simsnare-minilm-cnn
   cache_dir: data/cache
-train: {epochs: 50, batch_size: 64, lr_match: 0.001, lr_lagor: 0.00005, dropout: 0.1, label_smoothing: 0.1,
-        view_loss_weight: 1.0, referent_loss_weight: 0.2}
+# SimSNARE's train fold has ~11x fewer expressions than SNARE's, so at the authors' 5e-5 LaGOR's view
+# estimator (trained from scratch) would get a small fraction of the paper's updates: it gets MATCH's rate.
+train: {epochs: 50, batch_size: 64, lr_match: 0.001, lr_lagor: 0.00005, lr_view: 0.001, dropout: 0.1,
+        label_smoothing: 0.1, view_loss_weight: 1.0, referent_loss_weight: 0.2}
 rows:
   - {name: zero-shot one, head: zero-shot, views: one, pool: mean}
   - {name: zero-shot two, head: zero-shot, views: two, pool: mean}
@@ -19,16 +21,14 @@ rows:
   - {name: MATCH one, head: match, views: one, pool: max}
   - {name: MATCH two, head: match, views: two, pool: max}
   - {name: MATCH all, head: match, views: all, pool: max}
-  - {name: MATCH all mean, head: match, views: all, pool: mean}
   - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
-# The paper's five tests (LaGOR vs two-view and all-view MATCH on val and test, meanpool vs maxpool), plus the
-# two the acceptance asks for; Bonferroni over all seven.
+# Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
+# maxpool, is in snare.yaml) plus the two the acceptance asks for; Bonferroni over all six.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
   - {better: LaGOR two, worse: MATCH all, fold: val}
   - {better: LaGOR two, worse: MATCH all, fold: test}
-  - {better: MATCH all mean, worse: MATCH all, fold: val}
   - {better: MATCH one, worse: zero-shot one, fold: test}
   - {better: MATCH all, worse: MATCH one, fold: test}
 ship:
