@@ -94,6 +94,12 @@ def test_camera_rolled_about_its_axis_sees_the_same_objects(world, frame):
     assert len(result.detections) == 3
 
 
+def grid_points(shape, height):
+    """World points on a 1 mm grid at the given heights above the table (at z = 0)."""
+    ys, xs = np.mgrid[:shape[0], :shape[1]].astype(np.float32) * 0.001
+    return np.stack([xs, ys, height], axis=-1)
+
+
 def flat_scene(colour_right, depth_right):
     """Two 40x40 squares side by side on a 100x120 image, at depth 0.5 (left) and depth_right."""
     depth = np.full((100, 120), 0.6, np.float32)
@@ -113,18 +119,41 @@ def flat_scene(colour_right, depth_right):
 ])
 def test_touching_objects_split_where_depth_or_colour_allows(colour, depth, count):
     candidate, depth_image, rgb = flat_scene(colour, depth)
-    masks = split_instances(candidate, depth_image, rgb, SplitConfig())
+    height = np.where(candidate, 0.004, 0.0).astype(np.float32)  # both stand on the table
+    masks = split_instances(candidate, depth_image, rgb, grid_points(candidate.shape, height), height, SplitConfig())
     assert len(masks) == count
     assert sum(int(m.sum()) for m in masks) == int(candidate.sum())
     if count == 2:
         assert {int(m[:, 20:60].sum()) for m in masks} == {0, 1600}
 
 
+def test_a_part_that_does_not_reach_the_table_joins_what_it_touches():
+    candidate, depth, rgb = flat_scene((30, 30, 200), 0.5)  # a blue lid at 10-12 cm on a red jar
+    height = np.zeros(candidate.shape, np.float32)
+    height[30:70, 20:60], height[30:70, 60:100] = 0.05, 0.11
+    height[30:70, 20:22] = 0.004
+    masks = split_instances(candidate, depth, rgb, grid_points(candidate.shape, height), height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+
+
+def test_a_part_held_from_below_joins_its_support():
+    candidate, depth, rgb = flat_scene((30, 30, 200), 0.4)  # a lamp shade seen in front of its base
+    height = np.where(candidate, 0.004, 0.0).astype(np.float32)
+    height[30:70, 60:100] = 0.2
+    points = grid_points(candidate.shape, height)
+    points[30:70, 60:100, :2] = points[30:70, 20:60, :2]  # the shade's footprint lies over the base
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 1
+    points[30:70, 60:100, 0] += 0.1  # not over it: two objects
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
+
+
 def test_specks_are_dropped():
     candidate = np.zeros((50, 50), bool)
     candidate[10:15, 10:15] = True
     rgb = np.full((50, 50, 3), 200, np.uint8)
-    assert split_instances(candidate, np.full((50, 50), 0.5, np.float32), rgb, SplitConfig(min_pixels=80)) == []
+    height = np.where(candidate, 0.05, 0.0).astype(np.float32)
+    assert split_instances(candidate, np.full((50, 50), 0.5, np.float32), rgb, grid_points((50, 50), height),
+                           height, SplitConfig(min_pixels=80)) == []
 
 
 def test_segmenting_a_sim_view_finds_every_object_with_its_true_mask(world, frame):

@@ -2,6 +2,9 @@
 
 Two touching objects come apart where the depth jumps between them (one in front of the other)
 or where their chromaticity differs; two touching objects of one colour at one depth stay one.
+A colour region that does not reach down to the table (a lid, a band, a handle, a lamp shade)
+cannot stand there alone: it joins the regions it touches without a depth jump, and the regions
+that stand under it.
 """
 
 from __future__ import annotations
@@ -22,6 +25,12 @@ class SplitConfig:
     depth_jump_m: float = 0.01  # a depth step larger than this plus depth_jump_ratio * depth cuts
     depth_jump_ratio: float = 0.02
     chroma_jump: float = 0.06  # a chromaticity (r, g, b over r + g + b) step larger than this cuts
+    # A region is unsupported (part of another object) when its lowest point is higher above the table
+    # than support_m and than support_ratio times its highest (a sphere's hidden underside is not that).
+    support_m: float = 0.01
+    support_ratio: float = 0.55
+    min_contact_px: int = 5  # neighbour pairs without a depth jump that join such a region to another
+    min_support_overlap: float = 0.5  # share of such a region's footprint over another that joins them
     min_pixels: int = 80
 
 
@@ -91,8 +100,73 @@ def _reattach(labels: np.ndarray, loose: np.ndarray, depth: np.ndarray, chroma: 
     return labels
 
 
-def split_instances(candidate: np.ndarray, depth: np.ndarray, rgb: np.ndarray, config: SplitConfig) -> list[np.ndarray]:
-    """Boolean masks (full image size) of the instances among candidate pixels, largest first; specks dropped."""
+def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, config: SplitConfig) -> dict[tuple[int, int], int]:
+    """Number of neighbour pixel pairs without a depth jump between each two labels (a < b)."""
+    codes = []
+    for dy, dx in NEIGHBOURS[:2]:
+        other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
+        with np.errstate(invalid="ignore"):
+            smooth = np.abs(depth - other_depth) <= config.depth_jump_m + config.depth_jump_ratio * depth
+        pair = smooth & (labels > 0) & (other > 0) & (labels != other)
+        low, high = np.minimum(labels[pair], other[pair]), np.maximum(labels[pair], other[pair])
+        codes.append(low.astype(np.int64) * (labels.max() + 1) + high)
+    found, counts = np.unique(np.concatenate(codes), return_counts=True)
+    base = labels.max() + 1
+    return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
+
+
+def _footprints(labels: np.ndarray, count: int, points: np.ndarray) -> np.ndarray:
+    """count x 4 world-frame (x0, y0, x1, y1) box of each label's points."""
+    boxes = np.array([[np.inf, np.inf, -np.inf, -np.inf]] * count)
+    flat, xy = labels.ravel(), points[..., :2].reshape(-1, 2)
+    finite = np.isfinite(xy).all(axis=1)
+    for axis in range(2):
+        np.minimum.at(boxes[:, axis], flat[finite], xy[finite, axis])
+        np.maximum.at(boxes[:, axis + 2], flat[finite], xy[finite, axis])
+    return boxes
+
+
+def _overlap(inner: np.ndarray, outer: np.ndarray) -> float:
+    """Share of box inner's area that lies inside box outer."""
+    width = min(inner[2], outer[2]) - max(inner[0], outer[0])
+    depth = min(inner[3], outer[3]) - max(inner[1], outer[1])
+    area = (inner[2] - inner[0]) * (inner[3] - inner[1])
+    return float(max(width, 0) * max(depth, 0) / area) if area > 0 else 0.0
+
+
+def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
+                      points: np.ndarray, config: SplitConfig) -> np.ndarray:
+    """Relabel so that each region not reaching the table shares the label of what holds it."""
+    lowest, highest = np.full(count, np.inf), np.full(count, -np.inf)
+    np.minimum.at(lowest, labels.ravel(), np.nan_to_num(height, nan=np.inf).ravel())
+    np.maximum.at(highest, labels.ravel(), np.nan_to_num(height, nan=-np.inf).ravel())
+    unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * highest)
+    unsupported[0] = False
+    parent = list(range(count))
+
+    def root(label: int) -> int:
+        while parent[label] != label:
+            parent[label] = parent[parent[label]]
+            label = parent[label]
+        return label
+
+    for (a, b), contact in _smooth_contacts(labels, depth, config).items():
+        if contact >= config.min_contact_px and (unsupported[a] or unsupported[b]):
+            parent[root(a)] = root(b)
+    boxes = _footprints(labels, count, points)
+    for region in np.flatnonzero(unsupported):
+        for other in range(1, count):
+            if other != region and _overlap(boxes[region], boxes[other]) >= config.min_support_overlap:
+                parent[root(region)] = root(other)
+    return np.array([root(label) for label in range(count)], np.int32)[labels]
+
+
+def split_instances(candidate: np.ndarray, depth: np.ndarray, rgb: np.ndarray, points: np.ndarray,
+                    height: np.ndarray, config: SplitConfig) -> list[np.ndarray]:
+    """Boolean masks (full image size) of the instances among candidate pixels, largest first; specks dropped.
+
+    points are the pixels' world points and height their heights above the table.
+    """
     ys, xs = np.nonzero(candidate)
     if len(ys) == 0:
         return []
@@ -101,6 +175,7 @@ def split_instances(candidate: np.ndarray, depth: np.ndarray, rgb: np.ndarray, c
     cut = _cut_pixels(local, depth, chroma, config)
     count, labels = cv2.connectedComponents((local & ~cut).astype(np.uint8), connectivity=4)
     labels = _reattach(labels.astype(np.int32), local & cut, depth, chroma, config)
+    labels = _join_unsupported(labels, count, depth, height[roi], points[roi], config)
     sizes = np.bincount(labels.ravel(), minlength=count)
     masks = []
     for label in np.argsort(-sizes):

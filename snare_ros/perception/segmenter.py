@@ -86,7 +86,7 @@ class Segmenter:
             height = table.height(points)
             candidate = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
         masks = (ground_truth_masks(body_ids, candidate, cfg.split.min_pixels) if body_ids is not None
-                 else split_instances(candidate, depth, rgb, cfg.split))
+                 else split_instances(candidate, depth, rgb, points, height, cfg.split))
         detections = [self._detection(rgb, points, mask) for mask in masks]
         return ViewSegmentation([d for d in detections
                                  if d is not None and table.contains(d.anchor, cfg.table_margin_m)], table)
