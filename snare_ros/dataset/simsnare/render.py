@@ -1,9 +1,10 @@
 """The 8 horizontal views of one object, rendered as the robot's wrist camera would see it.
 
-The camera stays put in a pybullet DIRECT client of its own and the object turns under it, so the
-lighting relative to the camera (TinyRenderer's default, as in the robot's camera) is the same in
-every view and does not give the view away. Only a window around the object is rendered, at the
-robot camera's pixel focal length, so each crop has the resolution a robot crop would have.
+The camera stays put in a pybullet DIRECT client of its own and the object turns under it on a
+table top like the robot's, so the lighting relative to the camera (TinyRenderer's default, as in
+the robot's camera) is the same in every view and does not give the view away. Only a window
+around the object is rendered, at the robot camera's pixel focal length, so each crop has the
+resolution a robot crop would have.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.objects import ObjectModel, spawn_object
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
+# The robot world's table top colour (sim/world.py), so the rim that square_crop's mask dilation
+# keeps around the object is the same colour in training crops as in robot crops.
+TABLE_RGBA = (0.62, 0.52, 0.42, 1.0)
+TABLE_HALF_EXTENTS = (0.5, 0.5, 0.01)
 MIN_PART_PIXELS = 12
 MIN_SHARE_OF_BEST_VIEW = 0.3
 
@@ -76,10 +81,15 @@ class ViewRenderer:
 
     def render(self, model: ObjectModel, camera: ViewCamera) -> ObjectViews:
         p.resetSimulation(physicsClientId=self.client)
+        table = p.createVisualShape(p.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS, rgbaColor=TABLE_RGBA,
+                                    physicsClientId=self.client)
+        p.createMultiBody(0, -1, table, [0, 0, -TABLE_HALF_EXTENTS[2]], physicsClientId=self.client)
         body = spawn_object(self.client, model, (0.0, 0.0), 0.0)
+        resting = p.getBasePositionAndOrientation(body, physicsClientId=self.client)[0]
         lo, hi = model.bounds
         target = [0.0, 0.0, float(hi[2]) / 2]
-        radius = float(np.linalg.norm(hi - lo)) / 2
+        # The object turns about its own vertical axis, which need not pass through its box's centre.
+        radius = float(np.linalg.norm([max(-lo[0], hi[0]), max(-lo[1], hi[1]), hi[2] / 2]))
         elevation = math.radians(camera.elevation_deg)
         eye = [-camera.distance * math.cos(elevation), 0.0, target[2] + camera.distance * math.sin(elevation)]
         view = p.computeViewMatrix(eye, target, [0, 0, 1])
@@ -90,7 +100,7 @@ class ViewRenderer:
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
             # azimuth i*45 in the object's frame.
             yaw = math.radians(180.0 - i * VIEW_STEP_DEG)
-            p.resetBasePositionAndOrientation(body, [0, 0, 0], p.getQuaternionFromEuler([0, 0, yaw]),
+            p.resetBasePositionAndOrientation(body, resting, p.getQuaternionFromEuler([0, 0, yaw]),
                                               physicsClientId=self.client)
             _, _, rgba, _, seg = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER,
                                                   flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
@@ -98,6 +108,8 @@ class ViewRenderer:
             rgb = np.asarray(rgba, np.uint8).reshape(height, width, 4)[..., :3]
             seg = np.asarray(seg, np.int64).reshape(height, width)
             on = (seg >= 0) & ((seg & ((1 << 24) - 1)) == body)
+            if on[0].any() or on[-1].any() or on[:, 0].any() or on[:, -1].any():
+                raise RuntimeError(f"{model.object_id} view {i} runs off the rendered window")
             crops.append(square_crop(rgb, on, self.image_size))
             pixels[i] = np.bincount(seg[on] >> 24, minlength=len(model.parts))[:len(model.parts)]
         return ObjectViews(crops, pixels)
