@@ -108,7 +108,8 @@ class ViewResult:
     visible: int  # objects the view shows with at least min_pixels pixels
     ious: list[float]  # per visible object, 0 where nothing matched it
     centroid_errors: list[float]  # metres, per matched object
-    seconds: float  # segmentation and id assignment
+    seconds: float  # wall time of segmentation and id assignment
+    cpu_seconds: float  # process CPU time of the same
 
 
 @dataclass(frozen=True)
@@ -120,8 +121,12 @@ class SceneResult:
 
 def evaluate_scene(world: SimWorld, segmenter: Segmenter, scene: Scene, vantages: list[str],
                    tolerance_m: float) -> SceneResult:
-    """Segment scene from each vantage in turn, as the node does, and compare with pybullet's truth."""
-    bodies = list(world.load_scene(scene).values())
+    return evaluate_views(world, segmenter, list(world.load_scene(scene).values()), vantages, tolerance_m)
+
+
+def evaluate_views(world: SimWorld, segmenter: Segmenter, bodies: list[int], vantages: list[str],
+                   tolerance_m: float) -> SceneResult:
+    """Segment the world from each vantage in turn, as the node does, and compare bodies with pybullet's truth."""
     tracker = ObjectTracker(tolerance_m)
     intrinsics = world.config.camera.matrix
     first_ids: dict[int, int] = {}
@@ -130,10 +135,10 @@ def evaluate_scene(world: SimWorld, segmenter: Segmenter, scene: Scene, vantages
     for index, vantage in enumerate(vantages):
         world.move_camera(world.vantage_pose(vantage))
         frame = world.capture()
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         detections = segmenter.segment(frame.rgb, frame.depth, intrinsics, frame.camera_pose).detections
         ids = tracker.assign([d.anchor for d in detections])
-        seconds = time.perf_counter() - start
+        seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
         truth = visible_truth(frame, intrinsics, bodies, segmenter.config.split.min_pixels)
         matches = match_masks([d.mask for d in detections], [t.mask for t in truth])
         iou_of = {t: iou for _, t, iou in matches}
@@ -146,5 +151,26 @@ def evaluate_scene(world: SimWorld, segmenter: Segmenter, scene: Scene, vantages
                 changed += first_ids[body] != ids[d]
         views.append(ViewResult(vantage, len(detections), len(truth), [iou_of.get(t, 0.0) for t in range(len(truth))],
                                 [float(np.linalg.norm(detections[d].centroid - truth[t].centroid))
-                                 for d, t, _ in matches], seconds))
+                                 for d, t, _ in matches], seconds, cpu_seconds))
     return SceneResult(views, same, changed)
+
+
+def place_procedural(world: SimWorld, rng: np.random.Generator, count: int) -> list[int]:
+    """count SimSNARE procedural objects of random categories, apart, settled; their body ids."""
+    from snare_ros.sim.objects.categories import CATEGORIES, build_object
+    from snare_ros.sim.objects.spawn import spawn_object
+
+    world.clear_scene()
+    categories = sorted(CATEGORIES)
+    placed: list[tuple[float, float, float]] = []
+    while len(placed) < count:
+        model = build_object(categories[int(rng.integers(len(categories)))], int(rng.integers(100_000)))
+        low, high = model.bounds
+        radius = float(np.hypot(*(high[:2] - low[:2])) / 2)
+        x, y = rng.uniform(AREA_X[0] - 0.04, AREA_X[1] + 0.04), rng.uniform(AREA_Y[0] - 0.06, AREA_Y[1] + 0.06)
+        if all(np.hypot(x - px, y - py) >= radius + pr + GAP_M for px, py, pr in placed):
+            body = spawn_object(world.client, model, (float(x), float(y)), float(rng.uniform(-np.pi, np.pi)))
+            world.objects[f"{model.object_id}_{len(placed)}"] = body
+            placed.append((float(x), float(y), radius))
+    world.step(120)
+    return list(world.objects.values())

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 # The four neighbour offsets (dy, dx) used to compare a pixel with its neighbours.
 NEIGHBOURS = ((0, 1), (1, 0), (0, -1), (-1, 0))
@@ -115,15 +116,22 @@ def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, config: SplitConfig)
     return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
 
 
+def _extremes(values: np.ndarray, labels: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest and largest finite value under each label 0..count-1 (inf and -inf where none)."""
+    kept = (labels > 0) & np.isfinite(values)
+    lowest, highest = np.full(count, np.inf), np.full(count, -np.inf)
+    if kept.any():
+        index = np.arange(1, count)
+        low, high, _, _ = ndimage.extrema(values[kept], labels[kept], index)
+        present = np.isin(index, labels[kept])
+        lowest[1:][present], highest[1:][present] = np.asarray(low)[present], np.asarray(high)[present]
+    return lowest, highest
+
+
 def _footprints(labels: np.ndarray, count: int, points: np.ndarray) -> np.ndarray:
     """count x 4 world-frame (x0, y0, x1, y1) box of each label's points."""
-    boxes = np.array([[np.inf, np.inf, -np.inf, -np.inf]] * count)
-    flat, xy = labels.ravel(), points[..., :2].reshape(-1, 2)
-    finite = np.isfinite(xy).all(axis=1)
-    for axis in range(2):
-        np.minimum.at(boxes[:, axis], flat[finite], xy[finite, axis])
-        np.maximum.at(boxes[:, axis + 2], flat[finite], xy[finite, axis])
-    return boxes
+    (x0, x1), (y0, y1) = _extremes(points[..., 0], labels, count), _extremes(points[..., 1], labels, count)
+    return np.stack([x0, y0, x1, y1], axis=1)
 
 
 def _overlap(inner: np.ndarray, outer: np.ndarray) -> float:
@@ -137,9 +145,7 @@ def _overlap(inner: np.ndarray, outer: np.ndarray) -> float:
 def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
                       points: np.ndarray, config: SplitConfig) -> np.ndarray:
     """Relabel so that each region not reaching the table shares the label of what holds it."""
-    lowest, highest = np.full(count, np.inf), np.full(count, -np.inf)
-    np.minimum.at(lowest, labels.ravel(), np.nan_to_num(height, nan=np.inf).ravel())
-    np.maximum.at(highest, labels.ravel(), np.nan_to_num(height, nan=-np.inf).ravel())
+    lowest, highest = _extremes(height, labels, count)
     unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * highest)
     unsupported[0] = False
     parent = list(range(count))

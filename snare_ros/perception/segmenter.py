@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
@@ -15,6 +16,8 @@ from .table import TablePlane, fit_table_plane, with_extent
 
 # Every how many pixels (in x and y) the table fit samples the depth image.
 PLANE_SAMPLE_STRIDE = 4
+# Margin around a mask's box handed to square_crop: more than its dilation, so the crop is the same.
+CROP_PAD_PX = 8
 
 
 @dataclass(frozen=True)
@@ -99,20 +102,23 @@ class Segmenter:
         return None if plane is None else with_extent(plane, points[grid], cfg.plane_inlier_m)
 
     def _detection(self, rgb: np.ndarray, points: np.ndarray, mask: np.ndarray) -> Detection | None:
-        object_points = points[mask]
+        x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
+        box = (slice(y, y + height), slice(x, x + width))
+        object_points = points[box][mask[box]]
         object_points = object_points[np.isfinite(object_points).all(axis=1)]
         if len(object_points) == 0:
             return None
-        ys, xs = np.nonzero(mask)
-        height, width = mask.shape
+        pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
+               slice(max(0, x - CROP_PAD_PX), x + width + CROP_PAD_PX))
+        rows, cols = mask.shape
         return Detection(
             mask=mask,
-            box=(int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)),
-            crop=square_crop(rgb, mask, self.config.crop_size),
+            box=(x, y, width, height),
+            crop=square_crop(rgb[pad], mask[pad], self.config.crop_size),
             centroid=object_points.mean(axis=0).astype(float),
             lower=object_points.min(axis=0).astype(float),
             upper=object_points.max(axis=0).astype(float),
-            truncated=bool(xs.min() == 0 or ys.min() == 0 or xs.max() == width - 1 or ys.max() == height - 1),
+            truncated=bool(x == 0 or y == 0 or x + width == cols or y + height == rows),
         )
 
 
