@@ -31,7 +31,6 @@ from .language import (
 
 SIZE_RATIO = 1.2
 PART_SIZE_RATIO = 1.3
-COLOR_KINDS = frozenset({"color", "not_color", "mono", "also_color", "part_color"})
 WEIGHTS = {
     True: {"color": 5.0, "part_color": 1.2, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
            "count": 0.6, "lacks": 0.3, "shape": 0.8, "bigger": 0.5, "part_bigger": 0.2, "noun": 1.0},
