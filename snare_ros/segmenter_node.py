@@ -72,6 +72,17 @@ class SegmenterNode(Node):
                                          "Depth-proportional part of the depth step that separates objects", 0.0, 1.0),
                 chroma_jump=declare(self, "chroma_jump", s.chroma_jump,
                                     "A chromaticity step above this separates objects (1.0: never)", 0.0, 1.0),
+                support_m=declare(self, "support_m", s.support_m,
+                                  "A colour region whose lowest point is higher above the table (and higher "
+                                  "than support_ratio of its top) is part of the object it touches", 0.0, 1.0),
+                support_ratio=declare(self, "support_ratio", s.support_ratio,
+                                      "See support_m", 0.0, 1.0),
+                min_contact_px=declare(self, "min_contact_px", s.min_contact_px,
+                                       "Neighbour pixel pairs without a depth jump that join such a region "
+                                       "to the region it touches", 1, 1_000_000),
+                min_support_overlap=declare(self, "min_support_overlap", s.min_support_overlap,
+                                            "Share of such a region's footprint over another region that "
+                                            "joins them (the region stands on it)", 0.0, 1.0),
                 min_pixels=declare(self, "min_object_pixels", s.min_pixels,
                                    "Smaller instances are dropped as specks", 1, 1_000_000))
             return SegmenterConfig(

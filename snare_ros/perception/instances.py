@@ -53,10 +53,15 @@ def _shifted(array: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
     return out
 
 
+def _jump(config: SplitConfig, depth: np.ndarray) -> np.ndarray:
+    """The smallest depth step away from a pixel at depth that separates objects."""
+    return config.depth_jump_m + config.depth_jump_ratio * depth
+
+
 def _cut_pixels(candidate: np.ndarray, depth: np.ndarray, chroma: np.ndarray, config: SplitConfig) -> np.ndarray:
     """Pixels on the far side of a depth jump, or after a colour change, to a candidate neighbour."""
     cut = np.zeros_like(candidate)
-    threshold = config.depth_jump_m + config.depth_jump_ratio * depth
+    threshold = _jump(config, depth)
     for dy, dx in NEIGHBOURS[:2]:
         other_on = _shifted(candidate, dy, dx, False)
         other_depth = _shifted(depth, dy, dx, np.nan)
@@ -91,7 +96,7 @@ def _reattach(labels: np.ndarray, loose: np.ndarray, depth: np.ndarray, chroma: 
             step = np.abs(depth[ys, xs] - depth[ny, nx])
             cost = step * 10.0 + np.abs(chroma[ys, xs] - chroma[ny, nx]).sum(axis=-1)
             with np.errstate(invalid="ignore"):
-                smooth = step <= config.depth_jump_m + config.depth_jump_ratio * depth[ys, xs]
+                smooth = step <= _jump(config, depth[ys, xs])
             better = (other > 0) & smooth & (cost < best_cost)
             best_cost[better] = cost[better]
             best_label[better] = other[better]
@@ -103,16 +108,16 @@ def _reattach(labels: np.ndarray, loose: np.ndarray, depth: np.ndarray, chroma: 
 
 def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, config: SplitConfig) -> dict[tuple[int, int], int]:
     """Number of neighbour pixel pairs without a depth jump between each two labels (a < b)."""
+    base = int(labels.max()) + 1
     codes = []
     for dy, dx in NEIGHBOURS[:2]:
         other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
         with np.errstate(invalid="ignore"):
-            smooth = np.abs(depth - other_depth) <= config.depth_jump_m + config.depth_jump_ratio * depth
+            smooth = np.abs(depth - other_depth) <= _jump(config, depth)
         pair = smooth & (labels > 0) & (other > 0) & (labels != other)
         low, high = np.minimum(labels[pair], other[pair]), np.maximum(labels[pair], other[pair])
-        codes.append(low.astype(np.int64) * (labels.max() + 1) + high)
+        codes.append(low.astype(np.int64) * base + high)
     found, counts = np.unique(np.concatenate(codes), return_counts=True)
-    base = labels.max() + 1
     return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
 
 
