@@ -15,6 +15,7 @@ camera:
 arm:
   ros__parameters:
     initial_vantage: initial
+    pregrasp: true               # move the gripper above each chosen object
     pregrasp_height: 0.12
     motion_timeout: 20.0
     # azimuth (deg, 0 = away from the robot), elevation (deg), distance (m) from the workspace centre

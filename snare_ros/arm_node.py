@@ -31,6 +31,7 @@ class ArmNode(Node):
         super().__init__("arm")
         self.world = world
         initial = declare(self, "initial_vantage", "initial", "Vantage point the arm starts at")
+        declare(self, "pregrasp", True, "Move the gripper above each chosen object")
         self.pregrasp_height = declare(self, "pregrasp_height", 0.12,
                                        "Height of the fingertips above a chosen object's centroid, metres", 0.03, 0.5)
         self.timeout = declare(self, "motion_timeout", 20.0, "Longest a motion may take, seconds", 1.0, 300.0)
@@ -105,7 +106,7 @@ class ArmNode(Node):
 
     def on_referent(self, msg: GroundingResult) -> None:
         """Show the answer: the gripper goes to a pre-grasp pose above the chosen object."""
-        if msg.status not in CHOSEN or msg.chosen_id == 0:
+        if not self.get_parameter("pregrasp").value or msg.status not in CHOSEN or msg.chosen_id == 0:
             return
         p = msg.chosen_position
         goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.pregrasp_height)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -44,8 +46,20 @@ class CameraNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "/wrist_camera/pose", qos.SENSOR)
         self.seg_pub = (self.create_publisher(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
                         if self.publish_segmentation else None)
-        self.timer = self.create_timer(1.0 / rate, self.publish_frame)
+        # Its own group: rendering takes most of a frame period and must not starve the parameter services.
+        self.timer = self.create_timer(1.0 / rate, self.publish_frame, MutuallyExclusiveCallbackGroup())
+        self.add_on_set_parameters_callback(self.on_parameters)
         self.get_logger().info(f"publishing {self.spec.width}x{self.spec.height} RGB-D at {rate:g} Hz")
+
+    def on_parameters(self, params) -> SetParametersResult:
+        """rate_hz changes at run time; the image format is fixed at start-up."""
+        for param in params:
+            if param.name == "rate_hz":
+                self.timer.timer_period_ns = int(1e9 / param.value)
+                self.timer.reset()
+            elif param.name != "use_sim_time":
+                return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
+        return SetParametersResult(successful=True)
 
     def publish_frame(self) -> None:
         frame = self.world.capture(self.spec)

@@ -13,6 +13,7 @@ import time
 from collections import deque
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -66,6 +67,7 @@ class GrounderNode(Node):
         if policy not in POLICIES:
             raise ParameterError(f"view_policy must be one of {', '.join(POLICIES)}, got {policy!r}")
         self.settings, self.seed = settings, seed
+        self.add_on_set_parameters_callback(self.on_parameters)
         self.model = self.load_model(checkpoint, head)
         self.selector: ReferentSelector | None = None
         group = ReentrantCallbackGroup()
@@ -86,6 +88,26 @@ class GrounderNode(Node):
         self.worker = threading.Thread(target=self.serve, name="grounder-worker", daemon=True)
         self.worker.start()
         self.get_logger().info(f"ready: {head} head, {settings['num_views']} view(s), {policy} vantage")
+
+    def on_parameters(self, params) -> SetParametersResult:
+        """Selector settings and timeouts change at run time; the next request uses them."""
+        updates = {}
+        for param in params:
+            name = "policy" if param.name == "view_policy" else param.name
+            if name in ("checkpoint", "model", "seed"):
+                return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
+            if name in self.settings:
+                updates[name] = tuple(param.value) if name == "second_vantages" else param.value
+        try:
+            SelectorConfig(**{**self.settings, **updates})
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        for param in params:
+            if param.name in ("view_timeout", "move_timeout"):
+                setattr(self, param.name, param.value)
+        self.settings.update(updates)
+        self.selector = None
+        return SetParametersResult(successful=True)
 
     def load_model(self, checkpoint: str, head: str):
         from snare_ros.models import load_grounding_model

@@ -5,8 +5,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 
 class Probe:
@@ -17,6 +19,7 @@ class Probe:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.inbox: dict[str, list] = {}
+        self.parameter_clients: dict = {}
 
     def subscribe(self, msg_type, topic: str, qos) -> list:
         box = self.inbox.setdefault(topic, [])
@@ -33,6 +36,19 @@ class Probe:
     def wait_future(self, future, timeout: float, what: str):
         self.spin_until(future.done, timeout, what)
         return future.result()
+
+    def set_parameters(self, node: str, timeout: float = 30.0, **values) -> None:
+        """Set parameters of another node through its set_parameters service; raise if it refuses."""
+        if node not in self.parameter_clients:
+            self.parameter_clients[node] = self.node.create_client(SetParameters, f"/{node}/set_parameters")
+        client = self.parameter_clients[node]
+        self.spin_until(client.service_is_ready, timeout, f"/{node}/set_parameters")
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        reply = self.wait_future(client.call_async(request), timeout, f"{node} to set {sorted(values)}")
+        refused = [r.reason for r in reply.results if not r.successful]
+        if refused:
+            raise ValueError(f"{node} refused {sorted(values)}: {'; '.join(refused)}")
 
     def close(self) -> None:
         self.executor.shutdown()

@@ -11,6 +11,7 @@ import json
 import time
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -41,7 +42,7 @@ class SimNode(Node):
             raise ParameterError(str(err)) from err
         self.add_on_set_parameters_callback(self.on_parameters)
         self.last_tick = time.monotonic()
-        self.create_timer(1.0 / CLOCK_HZ, self.tick)
+        self.create_timer(1.0 / CLOCK_HZ, self.tick, MutuallyExclusiveCallbackGroup())
 
     def tick(self) -> None:
         now = time.monotonic()

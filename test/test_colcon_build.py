@@ -11,7 +11,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 VENV = Path(sys.prefix)
-EXECUTABLES = ["sim", "camera", "arm"]
+EXECUTABLES = ["sim", "camera", "arm", "segmenter", "grounder"]
 
 
 @pytest.fixture(scope="module")
