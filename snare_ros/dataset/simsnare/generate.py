@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+import zlib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -64,6 +65,11 @@ def plan_objects(preset: Preset, seed: int) -> list[PlannedObject]:
     return planned
 
 
+def object_rng(seed: int, obj: PlannedObject, purpose: str) -> np.random.Generator:
+    """A generator of its own for each object and purpose; object seeds repeat across categories."""
+    return np.random.default_rng([seed, zlib.crc32(f"{obj.object_id}/{purpose}".encode())])
+
+
 def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
     """Render the views of every planned object not rendered yet; returns id -> {camera, part_pixels}."""
     views_dir = out_dir / "views"
@@ -78,7 +84,7 @@ def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, see
     with ViewRenderer(image_size) as renderer, progress.open("a") as log:
         for obj in tqdm(todo, desc="rendering views", unit="object"):
             model = build_object(obj.category, obj.seed)
-            camera = ViewCamera.draw(np.random.default_rng([seed, obj.seed, 1]))
+            camera = ViewCamera.draw(object_rng(seed, obj, "camera"))
             views = renderer.render(model, camera)
             for i, crop in enumerate(views.crops):
                 cv2.imwrite(str(views_dir / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
@@ -98,18 +104,19 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
                       ) -> dict[str, list[tuple[Record, Expression]]]:
     """Three visual and three blindfolded expressions per object against a distractor of its fold."""
     by_fold: dict[str, list[tuple[Record, Expression]]] = {f: [] for f in FOLDS}
-    fold_members = {f: [o.object_id for o in planned if o.fold == f] for f in FOLDS}
     category_members: dict[str, list[str]] = {}
     for o in planned:
         category_members.setdefault(o.category, []).append(o.object_id)
+    other_categories = {c: [o.object_id for o in planned if o.fold == fold_of(c) and o.category != c]
+                        for c in category_members}
     for obj in tqdm(planned, desc="writing expressions", unit="object"):
-        rng = np.random.default_rng([seed, obj.seed, 2])
-        same_fold = [i for i in fold_members[obj.fold] if i != obj.object_id]
+        rng = object_rng(seed, obj, "expressions")
         same_category = [i for i in category_members[obj.category] if i != obj.object_id]
         for visual in (True, False):
             found: list[tuple[str, Expression]] = []
             for _ in range(DISTRACTOR_TRIES):
-                pool = same_fold if rng.random() < CROSS_CATEGORY_RATE or not same_category else same_category
+                cross = rng.random() < CROSS_CATEGORY_RATE or not same_category
+                pool = other_categories[obj.category] if cross else same_category
                 distractor = pool[int(rng.integers(len(pool)))]
                 known = {e.text for _, e in found}
                 for expression in describe(facts[obj.object_id], facts[distractor], visual, rng,
