@@ -50,6 +50,12 @@ def test_records_and_views_round_trip_through_the_snare_reader(dataset):
     assert (out / "gallery.png").stat().st_size > 0
 
 
+def test_every_object_gets_its_own_camera(dataset):
+    out, _ = dataset
+    cameras = [json.dumps(e["camera"]) for e in objects_index(out).values()]
+    assert len(set(cameras)) == len(cameras)
+
+
 def test_folds_have_disjoint_categories(dataset):
     out, _ = dataset
     index = objects_index(out)
