@@ -9,7 +9,15 @@ import pytest
 
 from snare_ros.dataset.simsnare import load_object
 from snare_ros.dataset.simsnare.expressions import candidate_claims, describe, discriminative
-from snare_ros.dataset.simsnare.generate import FOLDS, PRESETS, generate, object_facts, plan_objects, write_expressions
+from snare_ros.dataset.simsnare.generate import (
+    FOLDS,
+    PRESETS,
+    Preset,
+    generate,
+    object_facts,
+    plan_objects,
+    write_expressions,
+)
 from snare_ros.dataset.simsnare.language import COLOR_WORDS
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
 from snare_ros.dataset.snare_format import NUM_VIEWS, load_records, view_key
@@ -131,3 +139,14 @@ def test_load_object_spawns_the_dataset_object(dataset):
         assert p.getNumJoints(body, physicsClientId=client) == len(model.parts) - 1
     finally:
         p.disconnect(client)
+
+
+def test_a_larger_preset_grows_from_a_smaller_ones_renders(dataset, tmp_path):
+    out, _ = dataset
+    larger = Preset(TINY.objects + 6, TINY.categories_per_family)
+    summary = generate(tmp_path, larger, seed=3, image_size=96, gallery=False, grow_from=out)
+    small_ids, large_ids = set(objects_index(out)), set(objects_index(tmp_path))
+    assert small_ids < large_ids
+    some_id = sorted(small_ids)[0]
+    assert (tmp_path / "views" / f"{view_key(some_id, 0)}.png").samefile(out / "views" / f"{view_key(some_id, 0)}.png")
+    assert sum(f["objects"] for f in summary["folds"].values()) == len(large_ids)

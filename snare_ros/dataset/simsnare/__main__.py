@@ -1,4 +1,5 @@
-"""CLI: python -m snare_ros.dataset.simsnare [--preset tiny|medium|default] [--out DIR] [--seed N]."""
+"""CLI: python -m snare_ros.dataset.simsnare [--preset tiny|medium|default] [--out DIR] [--seed N]
+[--grow-from SMALLER_DIR]."""
 
 from __future__ import annotations
 
@@ -17,9 +18,10 @@ def main() -> None:
     parser.add_argument("--out", default="data/simsnare")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--image-size", type=int, default=224)
+    parser.add_argument("--grow-from", help="a dataset of a smaller preset whose renders to reuse")
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    summary = generate(args.out, PRESETS[args.preset], args.seed, args.image_size)
+    summary = generate(args.out, PRESETS[args.preset], args.seed, args.image_size, grow_from=args.grow_from)
     print(format_summary(summary))
     print(f"{summary['bytes_on_disk'] / 2**20:.1f} MiB on disk, {summary['seconds']:.0f} s")
     print(json.dumps(summary))

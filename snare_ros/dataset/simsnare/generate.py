@@ -13,7 +13,7 @@ import numpy as np
 from tqdm import tqdm
 
 from snare_ros.crops import DEFAULT_CROP_SIZE
-from snare_ros.dataset.snare_format import Record, save_records, view_key
+from snare_ros.dataset.snare_format import NUM_VIEWS, Record, save_records, view_key
 from snare_ros.sim.objects import FAMILIES, ObjectModel, build_object, object_id
 
 from .expressions import Expression, describe
@@ -70,16 +70,37 @@ def object_rng(seed: int, obj: PlannedObject, purpose: str) -> np.random.Generat
     return np.random.default_rng([seed, zlib.crc32(f"{obj.object_id}/{purpose}".encode())])
 
 
+def read_progress(out_dir: Path) -> dict[str, dict]:
+    progress = out_dir / PROGRESS_FILE
+    if not progress.exists():
+        return {}
+    return {e["object_id"]: e for e in map(json.loads, progress.read_text().splitlines())}
+
+
+def adopt_renders(out_dir: Path, source: Path, planned: list[PlannedObject], settings: dict) -> None:
+    """Hard-link the views of objects another dataset (same seed and image size) already rendered:
+    a smaller preset's objects are a subset of a larger one's, with the same cameras."""
+    theirs = json.loads((source / "manifest.json").read_text())
+    if (theirs["seed"], theirs["image_size"]) != (settings["seed"], settings["image_size"]):
+        raise ValueError(f"{source} was made with seed/image size {theirs['seed']}/{theirs['image_size']}")
+    mine, available = read_progress(out_dir), read_progress(source)
+    (out_dir / "views").mkdir(parents=True, exist_ok=True)
+    with (out_dir / PROGRESS_FILE).open("a") as log:
+        for obj in planned:
+            if obj.object_id in available and obj.object_id not in mine:
+                for i in range(NUM_VIEWS):
+                    name = f"views/{view_key(obj.object_id, i)}.png"
+                    (out_dir / name).unlink(missing_ok=True)
+                    (out_dir / name).hardlink_to(source / name)
+                log.write(json.dumps(available[obj.object_id]) + "\n")
+
+
 def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
     """Render the views of every planned object not rendered yet; returns id -> {camera, part_pixels}."""
     views_dir = out_dir / "views"
     views_dir.mkdir(parents=True, exist_ok=True)
     progress = out_dir / PROGRESS_FILE
-    done: dict[str, dict] = {}
-    if progress.exists():
-        for line in progress.read_text().splitlines():
-            entry = json.loads(line)
-            done[entry["object_id"]] = entry
+    done = read_progress(out_dir)
     todo = [o for o in planned if o.object_id not in done]
     with ViewRenderer(image_size) as renderer, progress.open("a") as log:
         for obj in tqdm(todo, desc="rendering views", unit="object"):
@@ -133,8 +154,9 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
 
 
 def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int = DEFAULT_CROP_SIZE,
-             gallery: bool = True) -> dict:
-    """Build the dataset under out_dir (resuming a partial one) and return its summary."""
+             gallery: bool = True, grow_from: str | Path | None = None) -> dict:
+    """Build the dataset under out_dir (resuming a partial one, reusing grow_from's renders) and
+    return its summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.time()
@@ -144,6 +166,8 @@ def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int
         raise ValueError(f"{out} holds a dataset made with {manifest.read_text()}, not {settings}")
     manifest.write_text(json.dumps(settings))
     planned = plan_objects(preset, seed)
+    if grow_from is not None:
+        adopt_renders(out, Path(grow_from), planned, settings)
     rendered = render_all(out, planned, image_size, seed)
     models = {o.object_id: build_object(o.category, o.seed) for o in planned}
     visibility = {i: visible_views(m, np.asarray(rendered[i]["part_pixels"])) for i, m in models.items()}
