@@ -1,7 +1,9 @@
-"""The simulated demo (`./run.sh demo`): the camera and the arm, until the grounder lands.
+"""The simulated demo (`./run.sh demo`): SimSNARE test-fold objects on the table, expressions in, answers out.
 
-Starts the sim executable, moves the wrist camera through every vantage point with the action, and
-saves what the camera sees from each to outputs/demo/.
+Starts the sim, segmenter and grounder processes, sets up scenes of 2-3 test-fold objects at random
+orientations, publishes the dataset's expressions about them and prints, per expression, the choice,
+whether it is right, the confidence, the views used and the time. Debug images go to outputs/demo/.
+Without a dataset it first builds SimSNARE's tiny preset (seconds).
 """
 
 from __future__ import annotations
@@ -10,45 +12,104 @@ import argparse
 import os
 import random
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import cv2
 import rclpy
-from rclpy.action import ActionClient
-from sensor_msgs.msg import Image
-from snare_msgs.action import MoveToVantage
 
-from snare_ros import qos
-from snare_ros.launcher import ProcessGroup, config_dir
-from snare_ros.probe import Probe
+from snare_ros.dataset.snare_format import Record, load_records
+from snare_ros.launcher import ProcessGroup
+from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.ros_io import image_to_numpy
-from snare_ros.sim.world import DEFAULT_VANTAGES
+from snare_ros.sim.scene import Scene, SceneObject
+
+STATUS = {0: "ok", 1: "unsure", 2: "bad expression", 3: "no objects", 4: "single object",
+          5: "vantage unreachable", 6: "camera timeout", 7: "error"}
+SPACING_M = 0.15
+
+
+def ensure_dataset(dataset: Path) -> None:
+    if (dataset / "test.json").exists():
+        return
+    from snare_ros.dataset.simsnare.generate import PRESETS, generate
+
+    print(f"no SimSNARE dataset in {dataset}: building the tiny preset there", flush=True)
+    generate(dataset, PRESETS["tiny"], gallery=False)
+
+
+def plan_scenes(records: list[Record], count: int, rng: random.Random) -> list[tuple[list[str], list[Record]]]:
+    """Scenes of a record's object pair, plus a third object of another pair now and then, with the
+    expressions that are about two objects both on the table."""
+    by_pair: dict[tuple[str, ...], list[Record]] = defaultdict(list)
+    for r in records:
+        by_pair[tuple(sorted(r.objects))].append(r)
+    pairs = sorted(by_pair)
+    rng.shuffle(pairs)
+    scenes = []
+    for i, pair in enumerate(pairs[:count]):
+        objects = list(pair)
+        extra = [o for p in pairs if p != pair for o in p if o not in objects]
+        if i % 2 == 1 and extra:
+            objects.append(rng.choice(extra))
+        asked = [r for p, rs in by_pair.items() if set(p) <= set(objects) for r in rs]
+        scenes.append((objects, rng.sample(asked, min(3, len(asked)))))
+    return scenes
+
+
+def write_scene(path: Path, dataset: Path, objects: list[str], rng: random.Random) -> None:
+    offsets = [(k - (len(objects) - 1) / 2) * SPACING_M for k in range(len(objects))]
+    rng.shuffle(offsets)
+    scene = Scene(tuple(SceneObject(o, 0.5, y, rng.uniform(-3.14159, 3.14159), dataset_id=o)
+                        for o, y in zip(objects, offsets, strict=True)), str(dataset.resolve()))
+    path.write_text(scene.to_json())
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="where images and logs go")
+    parser.add_argument("--dataset", type=Path, default=Path("outputs/demo/simsnare"),
+                        help="SimSNARE dataset whose test fold to use (built with the tiny preset if missing)")
+    parser.add_argument("--scenes", type=int, default=3, help="number of scenes")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--policy", default="fixed", choices=["fixed", "random", "next-best-view"])
+    parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="debug images and logs")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(101, 200)))
+    ensure_dataset(args.dataset)
+    rng = random.Random(args.seed)
+    scenes = plan_scenes(load_records(args.dataset / "test.json"), args.scenes, rng)
     args.out.mkdir(parents=True, exist_ok=True)
     rclpy.init()
+    right = asked = 0
     with ProcessGroup(args.out / "logs") as group:
-        group.start("sim", {"scene_file": str(config_dir() / "scenes" / "two_blocks.json")})
-        probe = Probe("demo")
-        frames = probe.subscribe(Image, "/wrist_camera/color/image_raw", qos.SENSOR)
-        arm = ActionClient(probe.node, MoveToVantage, "/arm/move_to_vantage")
-        probe.spin_until(lambda: arm.server_is_ready() and frames, 60, "the simulator")
-        for name in DEFAULT_VANTAGES:
-            start = time.monotonic()
-            handle = probe.wait_future(arm.send_goal_async(MoveToVantage.Goal(vantage=name)), 10, "acceptance")
-            result = probe.wait_future(handle.get_result_async(), 60, f"the move to {name}").result
-            seen = len(frames)
-            probe.spin_until(lambda seen=seen: len(frames) > seen + 1, 30, "a fresh frame")
-            path = args.out / f"view_{name}.png"
-            cv2.imwrite(str(path), cv2.cvtColor(image_to_numpy(frames[-1]), cv2.COLOR_RGB2BGR))
-            print(f"{name:>11}: {result.message} in {time.monotonic() - start:.1f} s -> {path}", flush=True)
-        probe.close()
+        group.start("sim", {"real_time_factor": 2.0})
+        group.start("segmenter")
+        group.start("grounder", {"view_policy": args.policy})
+        client = PipelineClient("demo")
+        client.wait_ready()
+        for k, (objects, records) in enumerate(scenes):
+            scene_file = args.out / f"scene_{k}.json"
+            write_scene(scene_file, args.dataset, objects, rng)
+            truth = client.load_scene(str(scene_file))
+            print(f"\nscene {k}: {', '.join(objects)}", flush=True)
+            for j, record in enumerate(records):
+                start, shown = time.monotonic(), len(client.debug)
+                (result,) = client.ask(record.annotation, timeout=180)
+                chosen = nearest_object(truth, result.chosen_position) if result.chosen_id else "-"
+                referent = record.objects[record.ans]
+                correct = chosen == referent
+                right, asked = right + correct, asked + 1
+                confidence = max(result.probabilities, default=0.0)
+                print(f"  {'blind ' if not record.visual else 'visual'} {record.annotation!r:45} -> {chosen:16} "
+                      f"{'right' if correct else 'WRONG (' + referent + ')':24} p={confidence:.2f} "
+                      f"views={result.num_views} {time.monotonic() - start:5.1f} s  [{STATUS[result.status]}]",
+                      flush=True)
+                client.spin_until(lambda shown=shown: len(client.debug) > shown, 10, "the debug image")
+                image = cv2.cvtColor(image_to_numpy(client.debug[-1]), cv2.COLOR_RGB2BGR)
+                cv2.imwrite(str(args.out / f"debug_{k}_{j}.png"), image)
+        client.close()
     rclpy.shutdown()
+    print(f"\n{right}/{asked} right; debug images in {args.out}/", flush=True)
     return 0
 
 

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 
+import numpy as np
+from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import Image
+from snare_msgs.msg import GroundingResult
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from snare_ros import qos
 
 
 class Probe:
@@ -53,3 +62,43 @@ class Probe:
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
+
+
+class PipelineClient(Probe):
+    """A user of the running pipeline: swaps scenes, asks for referents, watches the results and the arm."""
+
+    def __init__(self, name: str = "pipeline_client") -> None:
+        super().__init__(name)
+        self.results = self.subscribe(GroundingResult, "/snare/referent", qos.RESULTS)
+        self.debug = self.subscribe(Image, "/snare/debug_image", qos.SENSOR)
+        self.hand = self.subscribe(PoseStamped, "/arm/hand_pose", qos.SENSOR)
+        self.truth = self.subscribe(String, "/sim/ground_truth", qos.LATCHED)
+        self.expressions = self.node.create_publisher(String, "/snare/expression", qos.RESULTS)
+        self.segmenter_reset = self.node.create_client(Trigger, "/segmenter/reset")
+
+    def wait_ready(self, timeout: float = 120.0) -> None:
+        self.spin_until(lambda: self.expressions.get_subscription_count() > 0 and self.truth
+                        and self.segmenter_reset.service_is_ready(), timeout, "the grounder and the segmenter")
+
+    def load_scene(self, scene_file: str) -> dict[str, dict]:
+        """Swap the scene on the table and let the segmenter forget its ids; name -> ground truth."""
+        count = len(self.truth)
+        self.set_parameters("sim", scene_file=scene_file)
+        self.spin_until(lambda: len(self.truth) > count, 30, "the new scene's ground truth")
+        self.wait_future(self.segmenter_reset.call_async(Trigger.Request()), 10, "the segmenter's reset")
+        return {o["name"]: o for o in json.loads(self.truth[-1].data)["objects"]}
+
+    def ask(self, *expressions: str, timeout: float = 120.0) -> list[GroundingResult]:
+        """Publish expressions at once and return their results, one each."""
+        first = len(self.results)
+        for text in expressions:
+            self.expressions.publish(String(data=text))
+        self.spin_until(lambda: len(self.results) >= first + len(expressions), timeout,
+                        f"{len(expressions)} result(s)")
+        return self.results[first:first + len(expressions)]
+
+
+def nearest_object(truth: dict[str, dict], position) -> str:
+    """Name of the ground-truth object nearest (in x, y) to a result's chosen_position."""
+    return min(truth, key=lambda n: float(np.hypot(truth[n]["position"][0] - position.x,
+                                                   truth[n]["position"][1] - position.y)))

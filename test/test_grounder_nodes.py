@@ -1,18 +1,13 @@
 """The grounder end to end in real processes: sim (camera + arm), segmenter and grounder."""
 
-import json
 import time
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import Image
 from snare_msgs.msg import GroundingResult as Result
-from std_msgs.msg import String
 
-from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir
-from snare_ros.probe import Probe
+from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.sim.scene import Scene, SceneObject
 
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
@@ -24,56 +19,27 @@ def pipeline(ros, tmp_path_factory):
         group.start("sim", {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0})
         group.start("segmenter")
         group.start("grounder", {"view_timeout": 10.0})
-        p = Probe("grounder_test")
-        p.results = p.subscribe(Result, "/snare/referent", qos.RESULTS)
-        p.debug = p.subscribe(Image, "/snare/debug_image", qos.SENSOR)
-        p.hand = p.subscribe(PoseStamped, "/arm/hand_pose", qos.SENSOR)
-        p.truth = p.subscribe(String, "/sim/ground_truth", qos.LATCHED)
-        p.expressions = p.node.create_publisher(String, "/snare/expression", qos.RESULTS)
-        p.spin_until(lambda: p.expressions.get_subscription_count() > 0 and p.truth, 120, "the grounder")
-        p.group = group
-        yield p
-        p.close()
+        client = PipelineClient("grounder_test")
+        client.wait_ready()
+        yield client
+        client.close()
 
 
-def ask(p: Probe, *expressions: str, timeout: float = 120.0) -> list[Result]:
-    """Publish expressions at once and return their results (exactly one each, checked by request id)."""
-    first = len(p.results)
-    for text in expressions:
-        p.expressions.publish(String(data=text))
-    p.spin_until(lambda: len(p.results) >= first + len(expressions), timeout, f"{len(expressions)} result(s)")
+def ask(client: PipelineClient, *expressions: str, timeout: float = 120.0) -> list[Result]:
+    """The results of expressions, checking that no extra result follows them."""
+    answers = client.ask(*expressions, timeout=timeout)
     time.sleep(0.5)
-    p.executor.spin_once(timeout_sec=0.1)
-    answers = p.results[first:]
-    assert len(answers) == len(expressions)
+    client.executor.spin_once(timeout_sec=0.1)
+    assert client.results[-len(expressions):] == answers
     return answers
 
 
-def load_scene(p: Probe, scene_file: str) -> dict:
-    """Swap the scene on the table and let the segmenter forget its ids; returns name -> ground truth."""
-    count = len(p.truth)
-    p.set_parameters("sim", scene_file=scene_file)
-    p.spin_until(lambda: len(p.truth) > count, 30, "the new scene's ground truth")
-    p.set_parameters("arm", pregrasp=True)
-    from std_srvs.srv import Trigger
-
-    reset = p.node.create_client(Trigger, "/segmenter/reset")
-    p.spin_until(reset.service_is_ready, 10, "/segmenter/reset")
-    p.wait_future(reset.call_async(Trigger.Request()), 10, "the segmenter's reset")
-    return {o["name"]: o for o in json.loads(p.truth[-1].data)["objects"]}
-
-
-def nearest(truth: dict, position) -> str:
-    return min(truth, key=lambda n: np.hypot(truth[n]["position"][0] - position.x,
-                                             truth[n]["position"][1] - position.y))
-
-
 def test_an_obvious_expression_selects_the_right_object_and_the_gripper_ends_above_it(pipeline):
-    truth = load_scene(pipeline, TWO_BLOCKS)
+    truth = pipeline.load_scene(TWO_BLOCKS)
     red, blue = ask(pipeline, "the red box", "the blue can")
     for result, expected in ((red, "red_box"), (blue, "blue_can")):
         assert result.status in (Result.STATUS_OK, Result.STATUS_UNSURE), result.message
-        assert nearest(truth, result.chosen_position) == expected, result.message
+        assert nearest_object(truth, result.chosen_position) == expected, result.message
         assert result.num_views == 2 and list(result.vantage_points) == ["initial", "left_high"]
         assert sorted(result.candidate_ids) == [1, 2] and abs(sum(result.probabilities) - 1) < 1e-4
         assert len(result.estimated_views) == 2 * 2
@@ -108,20 +74,20 @@ def test_long_and_odd_expressions_are_answered(pipeline):
 
 
 def test_no_object_and_a_single_object(pipeline, tmp_path):
-    load_scene(pipeline, "")
+    pipeline.load_scene("")
     (empty,) = ask(pipeline, "the red box")
     assert empty.status == Result.STATUS_NO_OBJECTS and "no object" in empty.message
     one = tmp_path / "one.json"
     mug = SceneObject("mug", 0.5, 0.0, 0.0, "cylinder", (0.07, 0.07, 0.1), (0.9, 0.9, 0.1))
     one.write_text(Scene((mug,)).to_json())
-    truth = load_scene(pipeline, str(one))
+    truth = pipeline.load_scene(str(one))
     (single,) = ask(pipeline, "the yellow mug")
     assert single.status == Result.STATUS_SINGLE_OBJECT and "only object" in single.message
-    assert nearest(truth, single.chosen_position) == "mug" and list(single.probabilities) == [1.0]
+    assert nearest_object(truth, single.chosen_position) == "mug" and list(single.probabilities) == [1.0]
 
 
 def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline):
-    truth = load_scene(pipeline, TWO_BLOCKS)
+    truth = pipeline.load_scene(TWO_BLOCKS)
     pipeline.set_parameters("grounder", fixed_vantage="behind_the_moon")
     try:
         (result,) = ask(pipeline, "the red box")
@@ -129,11 +95,11 @@ def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline):
         pipeline.set_parameters("grounder", fixed_vantage="left_high")
     assert result.status == Result.STATUS_VANTAGE_UNREACHABLE
     assert "behind_the_moon unreachable" in result.message and result.num_views == 1
-    assert nearest(truth, result.chosen_position) == "red_box"
+    assert nearest_object(truth, result.chosen_position) == "red_box"
 
 
 def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipeline):
-    load_scene(pipeline, TWO_BLOCKS)
+    pipeline.load_scene(TWO_BLOCKS)
     pipeline.set_parameters("grounder", view_timeout=3.0)
     pipeline.set_parameters("camera", rate_hz=0.01)
     try:
@@ -147,7 +113,7 @@ def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipe
 
 
 def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline):
-    load_scene(pipeline, TWO_BLOCKS)
+    pipeline.load_scene(TWO_BLOCKS)
     pipeline.set_parameters("arm", pregrasp=False)
     pipeline.set_parameters("grounder", num_views=1)
     try:
