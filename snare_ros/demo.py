@@ -9,6 +9,7 @@ Without a dataset it first builds SimSNARE's tiny preset (seconds).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import random
 import time
@@ -26,7 +27,7 @@ from snare_ros.sim.scene import Scene, SceneObject
 
 STATUS = {0: "ok", 1: "unsure", 2: "bad expression", 3: "no objects", 4: "single object",
           5: "vantage unreachable", 6: "camera timeout", 7: "error"}
-SPACING_M = 0.15
+LAYOUTS = {2: ((0.5, -0.085), (0.5, 0.085)), 3: ((0.44, -0.09), (0.44, 0.09), (0.58, 0.0))}
 
 
 def ensure_dataset(dataset: Path) -> None:
@@ -58,10 +59,11 @@ def plan_scenes(records: list[Record], count: int, rng: random.Random) -> list[t
 
 
 def write_scene(path: Path, dataset: Path, objects: list[str], rng: random.Random) -> None:
-    offsets = [(k - (len(objects) - 1) / 2) * SPACING_M for k in range(len(objects))]
-    rng.shuffle(offsets)
-    scene = Scene(tuple(SceneObject(o, 0.5, y, rng.uniform(-3.14159, 3.14159), dataset_id=o)
-                        for o, y in zip(objects, offsets, strict=True)), str(dataset.resolve()))
+    """Two objects side by side, three in a triangle (no line of objects hides one from every view)."""
+    places = list(LAYOUTS[len(objects)])
+    rng.shuffle(places)
+    scene = Scene(tuple(SceneObject(o, x, y, rng.uniform(-math.pi, math.pi), dataset_id=o)
+                        for o, (x, y) in zip(objects, places, strict=True)), str(dataset.resolve()))
     path.write_text(scene.to_json())
 
 
