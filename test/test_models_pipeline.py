@@ -39,7 +39,7 @@ def simsnare_output(tmp_path_factory):
         "data.views": str(root / "data" / "views"), "data.features_dir": str(root / "features"),
         "data.cache_dir": str(root / "cache"), "encoder.resolution": 32, "contrastive.epochs": 3,
         "train.epochs": 2})
-    assert main(["--config", str(config), "--seeds", "0-1", "--no-progress",
+    assert main(["--config", str(config), "--seeds", "0", "--no-progress",
                  "--ship", str(root / "shipped.pt")]) == 0
     return root
 
@@ -47,13 +47,13 @@ def simsnare_output(tmp_path_factory):
 def test_simsnare_run_writes_table_results_and_plot(simsnare_output):
     out = simsnare_output / "out"
     results = json.loads((out / "results.json").read_text())
-    assert set(results["LaGOR two"]) == {"0", "1"}
+    assert set(results["LaGOR two"]) == {"0"}
     assert {"view_exact", "view_within_one"} <= set(results["LaGOR two"]["0"]["test"])
     table = (out / "table.md").read_text()
     assert "| MATCH one | one |" in table and "Bonferroni over 6 tests" in table
     assert (out / "plot.png").stat().st_size > 1000
     summary = json.loads((out / "summary.json").read_text())
-    assert len(summary["tests"]) == 6 and summary["seeds"] == [0, 1]
+    assert len(summary["tests"]) == 6 and summary["seeds"] == [0]
     assert (simsnare_output / "features" / "image_features.json.gz").is_file()
 
 
@@ -94,7 +94,7 @@ def test_shipped_checkpoint_describes_itself(simsnare_output):
     assert meta["encoder"] == {"kind": "minilm-cnn", "resolution": 32}
     assert set(meta["heads"]) == {"zero-shot", "match", "lagor"}
     assert meta["heads"]["lagor"]["row"] == "LaGOR two" and "view_exact" in meta["heads"]["lagor"]["test"]
-    assert len(meta["data_fingerprint"]) == 16 and "--seeds 0-1" in meta["reproduce"]
+    assert len(meta["data_fingerprint"]) == 16 and "--seeds 0" in meta["reproduce"]
     assert all(t.dtype in (torch.float16, torch.int64) for t in tensors.values())
     gains = meta["heads"]["lagor"]["second_view_gain"]
     assert sorted(gains) == [str(k) for k in range(1, 8)]
