@@ -19,7 +19,7 @@ segmenter:
     depth_jump_ratio: 0.02
     chroma_jump: 0.06              # a chromaticity step above this separates (1.0: never)
     support_m: 0.01                # a colour region lower than both of these above the table
-    support_ratio: 0.55            #   stands on it; higher ones (lids, bands, shades) join
+    support_ratio: 0.35            #   stands on it; higher ones (lids, bands, shades) join
     min_contact_px: 5              #   the region they touch without a depth jump
     min_support_overlap: 0.5       #   or the region under their footprint
     min_object_pixels: 80          # smaller instances are specks

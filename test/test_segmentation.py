@@ -147,6 +147,14 @@ def test_a_part_held_from_below_joins_its_support():
     assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
 
 
+def test_a_patch_inside_one_region_joins_it():
+    candidate, depth, rgb = flat_scene((200, 30, 30), 0.5)  # one red object with a blue label on it
+    rgb[45:55, 70:85] = (30, 30, 200)
+    height = np.where(candidate, 0.004, 0.0).astype(np.float32)
+    masks = split_instances(candidate, depth, rgb, grid_points(candidate.shape, height), height, SplitConfig())
+    assert len(masks) == 1
+
+
 def test_specks_are_dropped():
     candidate = np.zeros((50, 50), bool)
     candidate[10:15, 10:15] = True

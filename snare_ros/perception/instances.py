@@ -2,9 +2,10 @@
 
 Two touching objects come apart where the depth jumps between them (one in front of the other)
 or where their chromaticity differs; two touching objects of one colour at one depth stay one.
-A colour region that does not reach down to the table (a lid, a band, a handle, a lamp shade)
-cannot stand there alone: it joins the regions it touches without a depth jump, and the regions
-that stand under it.
+A colour region that does not reach down to the table (a lid, a band, a lamp shade) cannot
+stand there alone: it joins the regions it touches without a depth jump, and the regions that
+stand under it. A region mostly surrounded by one other without a depth jump (a label, a stripe)
+is a patch on it and joins it too.
 """
 
 from __future__ import annotations
@@ -29,9 +30,10 @@ class SplitConfig:
     # A region is unsupported (part of another object) when its lowest point is higher above the table
     # than support_m and than support_ratio times its highest (a sphere's hidden underside is not that).
     support_m: float = 0.01
-    support_ratio: float = 0.55
+    support_ratio: float = 0.35
     min_contact_px: int = 5  # neighbour pairs without a depth jump that join such a region to another
-    min_support_overlap: float = 0.5  # share of such a region's footprint over another that joins them
+    min_support_overlap: float = 0.5  # footprint overlap (share of the smaller) that joins such a region
+    enclosed_share: float = 0.6  # a region with this share of its border smooth against one other is a patch on it
     min_pixels: int = 80
 
 
@@ -139,19 +141,28 @@ def _footprints(labels: np.ndarray, count: int, points: np.ndarray) -> np.ndarra
     return np.stack([x0, y0, x1, y1], axis=1)
 
 
-def _overlap(inner: np.ndarray, outer: np.ndarray) -> float:
-    """Share of box inner's area that lies inside box outer."""
-    width = min(inner[2], outer[2]) - max(inner[0], outer[0])
-    depth = min(inner[3], outer[3]) - max(inner[1], outer[1])
-    area = (inner[2] - inner[0]) * (inner[3] - inner[1])
+def _overlap(first: np.ndarray, second: np.ndarray) -> float:
+    """Intersection of two (x0, y0, x1, y1) boxes as a share of the smaller: 1 when one stands over the other."""
+    width = min(first[2], second[2]) - max(first[0], second[0])
+    depth = min(first[3], second[3]) - max(first[1], second[1])
+    area = min((b[2] - b[0]) * (b[3] - b[1]) for b in (first, second))
     return float(max(width, 0) * max(depth, 0) / area) if area > 0 else 0.0
+
+
+def _border_lengths(labels: np.ndarray, count: int) -> np.ndarray:
+    """Neighbour pixel pairs of each label with any other label (background included)."""
+    lengths = np.zeros(count, np.int64)
+    for dy, dx in NEIGHBOURS:
+        differs = labels != _shifted(labels, dy, dx, 0)
+        lengths += np.bincount(labels[differs], minlength=count)
+    return lengths
 
 
 def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
                       points: np.ndarray, config: SplitConfig) -> np.ndarray:
     """Relabel so that each region not reaching the table shares the label of what holds it."""
     lowest, highest = _extremes(height, labels, count)
-    unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * highest)
+    unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * np.maximum(highest, 0.0))
     unsupported[0] = False
     parent = list(range(count))
 
@@ -161,8 +172,10 @@ def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height:
             label = parent[label]
         return label
 
+    border = _border_lengths(labels, count)
     for (a, b), contact in _smooth_contacts(labels, depth, config).items():
-        if contact >= config.min_contact_px and (unsupported[a] or unsupported[b]):
+        held = contact >= config.min_contact_px and (unsupported[a] or unsupported[b])
+        if held or contact >= config.enclosed_share * min(border[a], border[b]):
             parent[root(a)] = root(b)
     boxes = _footprints(labels, count, points)
     for region in np.flatnonzero(unsupported):
