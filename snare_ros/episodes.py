@@ -22,6 +22,7 @@ class RobotTimes:
     rendering: float = 0.0
     segmentation: float = 0.0
     motion: float = 0.0
+    motion_sim_s: float = 0.0  # simulated seconds the arm took: what the moves would cost a real robot
     travel_m: float = 0.0
     moves: int = 0
     refused: list[str] = field(default_factory=list)
@@ -45,7 +46,7 @@ class SimRobot:
         tick = time.monotonic()
         start = self.world.camera_pose().position
         try:
-            self.world.move_camera(self.world.vantage_pose(vantage))
+            self.times.motion_sim_s += self.world.move_camera(self.world.vantage_pose(vantage)).sim_seconds
         except (KeyError, UnreachableError):
             self.times.refused.append(vantage)
             return False
