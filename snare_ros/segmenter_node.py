@@ -34,6 +34,8 @@ WAIT_SECONDS = 0.2
 
 
 class SegmenterNode(Node):
+    """Camera frames in, one SegmentedView per processed frame out; /segmenter/reset forgets the ids."""
+
     def __init__(self) -> None:
         super().__init__("segmenter")
         self.ground_truth = declare(self, "ground_truth", False,
@@ -122,7 +124,7 @@ class SegmenterNode(Node):
             try:
                 view = self.segment(frame)
             except ValueError as err:
-                self.report_once(str(err))
+                self.report_once(f"skipping frame: {err}")
                 continue
             self.publisher.publish(view)
 
@@ -148,10 +150,11 @@ class SegmenterNode(Node):
         return SegmentedView(header=header, camera_pose=frame["pose"].pose,
                              objects=[object_msg(i, d, header) for i, d in zip(ids, result.detections, strict=True)])
 
-    def report_once(self, reason: str) -> None:
-        if reason not in self.reported:
-            self.reported.add(reason)
-            self.get_logger().warning(f"skipping frame: {reason} (reported once)")
+    def report_once(self, problem: str) -> None:
+        """Warn about a problem the first time it happens: a bad stream would otherwise flood the log."""
+        if problem not in self.reported:
+            self.reported.add(problem)
+            self.get_logger().warning(f"{problem} (reported once)")
 
     def handle_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
         with self.tracker_lock:

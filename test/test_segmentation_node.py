@@ -1,5 +1,7 @@
 """The segmenter in a real process: against the sim executable, and against frames this test publishes."""
 
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -13,7 +15,7 @@ from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from snare_ros import qos
-from snare_ros.launcher import ProcessGroup, config_dir
+from snare_ros.launcher import ProcessGroup, config_dir, node_env
 from snare_ros.probe import Probe
 from snare_ros.ros_io import camera_info, image_to_numpy, numpy_to_image, pose_to_msg
 from snare_ros.sim.scene import Scene
@@ -211,3 +213,12 @@ class TestBadInput:
         rig.spin_until(lambda: time.monotonic() > settled, 5, "stragglers")
         published = {(v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS][already:]}
         assert len(published) < len(headers)
+
+
+@pytest.mark.parametrize(("arg", "name"), [("association_tolerance_m:=-1.0", "association_tolerance_m"),
+                                           ("crop_size:=0", "crop_size")])
+def test_bad_parameters_give_a_clear_error_not_a_traceback(arg, name):
+    done = subprocess.run([sys.executable, "-m", "snare_ros.segmenter_node", "--ros-args", "-p", arg],
+                          env=node_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert name in done.stderr and "Traceback" not in done.stderr
