@@ -16,7 +16,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import Image
@@ -77,7 +77,9 @@ class GrounderNode(Node):
         self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.RESULTS, callback_group=group)
         self.create_subscription(Image, "/wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
                                  qos.SENSOR, callback_group=group)
-        self.create_subscription(String, "/snare/expression", self.on_expression, qos.RESULTS, callback_group=group)
+        # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
+        self.create_subscription(String, "/snare/expression", self.on_expression, qos.RESULTS,
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         self.result_pub = self.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
         self.debug_pub = self.create_publisher(Image, "/snare/debug_image", qos.SENSOR)
         self.arm = ActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
