@@ -112,7 +112,12 @@ class SegmenterNode(Node):
     def on_part(self, part: str, msg) -> None:
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         with self.parts_lock:
+            discarded = self.matcher.discarded
             frame = self.matcher.add(part, stamp, msg)
+            if self.matcher.discarded > discarded:
+                missing = sorted(self.matcher.last_missing)
+                self.report_once(f"frames discarded incomplete: nothing with their stamp on "
+                                 f"{', '.join(TOPICS[p][1] for p in missing)}")
         if frame is not None:
             self.frames.put(frame)
 

@@ -272,6 +272,7 @@ def test_stamp_matcher_joins_parts_and_stays_bounded():
     assert len(matcher.pending) == 3 and matcher.discarded == 3
     assert matcher.add("depth", 5, "d5") == {"color": "c5", "depth": "d5"}
     assert list(matcher.pending) == [6]  # 4 was older than the completed frame: it will not complete
+    assert matcher.last_missing == {"depth"}
     with pytest.raises(KeyError):
         matcher.add("pose", 6, "p6")
 

@@ -147,7 +147,7 @@ class TestGroundTruthMode:
 class TestBadInput:
     """Frames published by this test: the segmenter runs alone."""
 
-    def publish(self, rig, rgb=None, depth=None, info=None) -> Header:
+    def publish(self, rig, rgb=None, depth=None, info=None, pose=True) -> Header:
         header = Header(frame_id="wrist_camera_optical_frame")
         header.stamp = rig.node.get_clock().now().to_msg()
         rig.publishers["color"].publish(numpy_to_image(rig.frame.rgb if rgb is None else rgb, "rgb8", header))
@@ -158,8 +158,9 @@ class TestBadInput:
         if info is not None:
             info.header = header
         rig.publishers["info"].publish(info or camera_info(rig.world.config.camera, header))
-        rig.publishers["pose"].publish(PoseStamped(header=Header(stamp=header.stamp, frame_id="world"),
-                                                   pose=pose_to_msg(rig.frame.camera_pose)))
+        if pose:
+            rig.publishers["pose"].publish(PoseStamped(header=Header(stamp=header.stamp, frame_id="world"),
+                                                       pose=pose_to_msg(rig.frame.camera_pose)))
         return header
 
     def wait_for_view_of(self, rig, header: Header, timeout: float = 30) -> SegmentedView:
@@ -201,6 +202,16 @@ class TestBadInput:
         assert not {(h.stamp.sec, h.stamp.nanosec) for h in bad} & {
             (v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS]}
         assert rig.log.read_text().count(reason) == 1
+
+    def test_frames_missing_a_part_are_reported_once_with_the_topic(self, rig):
+        incomplete = [self.publish(rig, pose=False) for _ in range(3)]
+        complete = self.wait_for_view_of(rig, self.publish(rig))  # discards the older, incomplete frames
+        assert complete.objects == []
+        assert not {(h.stamp.sec, h.stamp.nanosec) for h in incomplete} & {
+            (v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS]}
+        warning = "frames discarded incomplete: nothing with their stamp on /wrist_camera/pose"
+        rig.spin_until(lambda: warning in rig.log.read_text(), 10, "the warning")
+        assert rig.log.read_text().count(warning) == 1
 
     def test_frames_faster_than_processing_drop_the_oldest(self, rig):
         already = len(rig.inbox[OBJECTS])

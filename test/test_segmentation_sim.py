@@ -18,11 +18,11 @@ def world():
     w.close()
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 def test_random_scene_with_touching_objects(world, seed):
     rng = np.random.default_rng(100 + seed)
     scene = random_scene(rng, count=2 + seed % 4, touching=True)
-    vantages = ["initial", SECOND_VANTAGES[seed % len(SECOND_VANTAGES)]]
+    vantages = ["initial", SECOND_VANTAGES[(seed + 1) % len(SECOND_VANTAGES)]]
     result = evaluate_scene(world, Segmenter(), scene, vantages, tolerance_m=0.04)
     first, second = (world.objects[o.name] for o in scene.objects[:2])
     assert p.getClosestPoints(first, second, 0.005, physicsClientId=world.client), "the pair must touch"

@@ -23,6 +23,7 @@ class StampMatcher:
         self.capacity = capacity
         self.pending: OrderedDict[Any, dict[str, Any]] = OrderedDict()
         self.discarded = 0
+        self.last_missing: frozenset[str] = frozenset()  # the parts the last discarded frame lacked
 
     def add(self, part: str, stamp, message) -> dict[str, Any] | None:
         """The complete frame {part: message} once stamp has every part, else None."""
@@ -32,13 +33,16 @@ class StampMatcher:
         frame[part] = message
         if frame.keys() == self.parts:
             while next(iter(self.pending)) != stamp:
-                self.pending.popitem(last=False)
-                self.discarded += 1
+                self._discard_oldest()
             return self.pending.pop(stamp)
         while len(self.pending) > self.capacity:
-            self.pending.popitem(last=False)
-            self.discarded += 1
+            self._discard_oldest()
         return None
+
+    def _discard_oldest(self) -> None:
+        _, frame = self.pending.popitem(last=False)
+        self.discarded += 1
+        self.last_missing = self.parts - frame.keys()
 
 
 class DropOldestQueue(Generic[Item]):
