@@ -108,19 +108,40 @@ def _reattach(labels: np.ndarray, loose: np.ndarray, depth: np.ndarray, chroma: 
     return labels
 
 
-def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, config: SplitConfig) -> dict[tuple[int, int], int]:
-    """Number of neighbour pixel pairs without a depth jump between each two labels (a < b)."""
+@dataclass(frozen=True)
+class Contact:
+    """Neighbour pixel pairs without a depth jump between two regions, and how low they reach on each side."""
+
+    pairs: int
+    lowest_first: float  # lowest height above the table of the first region's pixels in the contact
+    lowest_second: float
+
+
+def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, height: np.ndarray,
+                     config: SplitConfig) -> dict[tuple[int, int], Contact]:
+    """The contacts between each two labels a < b."""
     base = int(labels.max()) + 1
-    codes = []
+    codes, first_heights, second_heights = [], [], []
     for dy, dx in NEIGHBOURS[:2]:
         other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
+        other_height = _shifted(height, dy, dx, np.nan)
         with np.errstate(invalid="ignore"):
             smooth = np.abs(depth - other_depth) <= _jump(config, depth)
         pair = smooth & (labels > 0) & (other > 0) & (labels != other)
-        low, high = np.minimum(labels[pair], other[pair]), np.maximum(labels[pair], other[pair])
-        codes.append(low.astype(np.int64) * base + high)
-    found, counts = np.unique(np.concatenate(codes), return_counts=True)
-    return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
+        mine_first = labels[pair] < other[pair]
+        codes.append(np.minimum(labels[pair], other[pair]).astype(np.int64) * base
+                     + np.maximum(labels[pair], other[pair]))
+        first_heights.append(np.where(mine_first, height[pair], other_height[pair]))
+        second_heights.append(np.where(mine_first, other_height[pair], height[pair]))
+    codes_all = np.concatenate(codes)
+    order = np.argsort(codes_all, kind="stable")
+    found, starts, counts = np.unique(codes_all[order], return_index=True, return_counts=True)
+    if len(found) == 0:
+        return {}
+    first_low = np.minimum.reduceat(np.nan_to_num(np.concatenate(first_heights)[order], nan=np.inf), starts)
+    second_low = np.minimum.reduceat(np.nan_to_num(np.concatenate(second_heights)[order], nan=np.inf), starts)
+    return {(int(c // base), int(c % base)): Contact(int(n), float(f), float(s))
+            for c, n, f, s in zip(found, counts, first_low, second_low, strict=True)}
 
 
 def _extremes(values: np.ndarray, labels: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -173,9 +194,13 @@ def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height:
         return label
 
     border = _border_lengths(labels, count)
-    for (a, b), contact in _smooth_contacts(labels, depth, config).items():
-        held = contact >= config.min_contact_px and (unsupported[a] or unsupported[b])
-        if held or contact >= config.enclosed_share * min(border[a], border[b]):
+    for (a, b), contact in _smooth_contacts(labels, depth, height, config).items():
+        # Held: an unsupported region touching another at its own bottom (a lid, a band, a seat back),
+        # not part way up (the top of an object seen behind another).
+        held = contact.pairs >= config.min_contact_px and (
+            (unsupported[a] and contact.lowest_first <= lowest[a] + config.support_m)
+            or (unsupported[b] and contact.lowest_second <= lowest[b] + config.support_m))
+        if held or contact.pairs >= config.enclosed_share * min(border[a], border[b]):
             parent[root(a)] = root(b)
     boxes = _footprints(labels, count, points)
     for region in np.flatnonzero(unsupported):
