@@ -16,6 +16,7 @@ from .scene import Scene, SceneObject, spawn_primitive
 PHYSICS_HZ = 240
 TABLE_SIZE = (0.8, 1.2, 0.05)
 TABLE_CENTRE = (0.55, 0.0)  # the Panda stands on its own pedestal behind the table edge
+TABLE_RGBA = (0.62, 0.52, 0.42, 1.0)  # SimSNARE's renders stand on the same colour
 GRASP_OFFSET = 0.105  # panda_hand to the fingertips' grasp point, along the hand's z axis
 
 
@@ -83,7 +84,7 @@ class SimWorld:
     def _make_table(self) -> int:
         half = [s / 2 for s in TABLE_SIZE]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.62, 0.52, 0.42, 1],
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA,
                                   physicsClientId=self.client)
         return p.createMultiBody(0, col, vis, [*TABLE_CENTRE, -half[2]], physicsClientId=self.client)
 

@@ -19,11 +19,11 @@ from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
 from snare_ros.dataset.snare_format import NUM_VIEWS
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.objects import ObjectModel, spawn_object
+from snare_ros.sim.world import TABLE_RGBA
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
-# The robot world's table top colour (sim/world.py), so the rim that square_crop's mask dilation
-# keeps around the object is the same colour in training crops as in robot crops.
-TABLE_RGBA = (0.62, 0.52, 0.42, 1.0)
+# Renders stand on the robot world's table colour, so the rim that square_crop's mask dilation keeps
+# around the object is the same colour in training crops as in robot crops.
 TABLE_HALF_EXTENTS = (0.5, 0.5, 0.01)
 MIN_PART_PIXELS = 12
 MIN_SHARE_OF_BEST_VIEW = 0.3
