@@ -5,6 +5,7 @@ from __future__ import annotations
 import random
 import time
 import unicodedata
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Protocol
@@ -78,15 +79,22 @@ class VantageChoice:
     reason: str
 
 
+def view_steps_apart(steps: int) -> float:
+    """How far apart two views are, in 45 degree steps: the gain of a view when the model names none."""
+    return float(min(steps % NUM_VIEWS, NUM_VIEWS - steps % NUM_VIEWS))
+
+
 def choose_vantage(policy: str, options: dict[str, float], visited: list[str], current_azimuth_deg: float,
                    estimated_views: np.ndarray | None, confidence: float, stop_confidence: float,
-                   rng: random.Random, fixed: str) -> VantageChoice:
+                   rng: random.Random, fixed: str,
+                   view_gain: Callable[[int], float] = view_steps_apart) -> VantageChoice:
     """The next vantage point (name) to look from, or None to answer now.
 
     options maps vantage names to their azimuths. fixed always takes `fixed`; random picks one not yet
     visited; next-best-view stops when the answer is already confident enough and otherwise takes the
-    vantage whose predicted views of the candidates lie farthest from every view seen so far (with the
-    view estimates of LaGOR; without them, the largest turn), preferring the shorter move on ties.
+    vantage with the most expected gain: for each candidate, the view it would show there is predicted
+    from LaGOR's estimate of its current view (without estimates, from the turn alone), and
+    view_gain(offset) scores that view against the nearest one seen; the shorter move wins ties.
     """
     if policy not in POLICIES:
         raise ValueError(f"view policy must be one of {POLICIES}, got {policy!r}")
@@ -105,11 +113,11 @@ def choose_vantage(policy: str, options: dict[str, float], visited: list[str], c
     def score(item: tuple[str, float]) -> tuple[float, float]:
         turn = item[1] - current_azimuth_deg
         new = predicted_views(seen[:, -1], current_azimuth_deg, item[1])
-        novelty = circular_view_distance(new[:, None], seen).min(axis=1).mean()
-        return float(novelty), -abs((turn + 180.0) % 360.0 - 180.0)
+        gains = [min(view_gain(int(v - s)) for s in row) for v, row in zip(new, seen, strict=True)]
+        return float(np.mean(gains)), -abs((turn + 180.0) % 360.0 - 180.0)
 
     best = max(unvisited.items(), key=score)
-    return VantageChoice(best[0], f"next-best-view (predicted novelty {score(best)[0]:.1f} view steps)")
+    return VantageChoice(best[0], f"next-best-view (expected gain {score(best)[0]:.2f})")
 
 
 def debug_image(rgb: np.ndarray, boxes: dict[int, tuple[int, int, int, int]], probabilities: dict[int, float],
@@ -235,7 +243,8 @@ class ReferentSelector:
             here = self.config.azimuths.get(answer.vantages[-1], 0.0)
             choice = choose_vantage(self.config.policy, self.options, answer.vantages + refused,
                                     here, decision.estimated_views, decision.confidence,
-                                    self.config.stop_confidence, self.rng, self.config.fixed_vantage)
+                                    self.config.stop_confidence, self.rng, self.config.fixed_vantage,
+                                    getattr(self.model, "view_gain", view_steps_apart))
             if choice.name is None:
                 notes.append(choice.reason)
                 break

@@ -61,7 +61,10 @@ def test_next_best_view_stops_when_confident_and_otherwise_turns_farthest():
     stop = choose_vantage("next-best-view", OPTIONS, ["initial"], 180.0, views, 0.95, 0.9, rng, "left")
     assert stop.name is None and "confident" in stop.reason
     go = choose_vantage("next-best-view", OPTIONS, ["initial"], 180.0, views, 0.55, 0.9, rng, "left")
-    assert go.name in ("left_high", "right_high")  # the largest turn from 180 degrees: 80 degrees
+    assert go.name in ("left_high", "right_high")  # without a gain table, the largest turn: 80 degrees
+    one_step = choose_vantage("next-best-view", OPTIONS, ["initial"], 180.0, views, 0.55, 0.9, rng, "left",
+                              view_gain=lambda steps: 1.0 if steps % 8 in (1, 7) else 0.0)
+    assert one_step.name in ("left", "right")  # 60 degrees: the one-step view the gain table prefers
     with pytest.raises(ValueError, match="view policy"):
         choose_vantage("greedy", OPTIONS, [], 180.0, None, 0.5, 0.9, rng, "left")
 

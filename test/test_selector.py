@@ -47,7 +47,9 @@ def test_next_best_view_answers_without_moving_when_confident(robot, model):
     assert answer.vantages == ["initial"] and "confident enough" in answer.message
     config = SelectorConfig(policy="next-best-view", second_vantages=("far_left", "left"), azimuths=AZIMUTHS,
                             stop_confidence=1.01)
-    assert ReferentSelector(model, config).answer("the red box", robot).vantages == ["initial", "far_left"]
+    steps = {name: round((AZIMUTHS[name] - AZIMUTHS["initial"]) / 45) for name in ("far_left", "left")}
+    best = max(steps, key=lambda name: model.view_gain(steps[name]))  # the checkpoint's second-view gains
+    assert ReferentSelector(model, config).answer("the red box", robot).vantages == ["initial", best]
 
 
 def test_an_unknown_vantage_answers_from_one_view(robot, model):
