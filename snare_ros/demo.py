@@ -22,11 +22,10 @@ import rclpy
 from snare_ros.dataset.snare_format import Record, load_records
 from snare_ros.launcher import ProcessGroup
 from snare_ros.probe import PipelineClient, nearest_object
+from snare_ros.referent import Status
 from snare_ros.ros_io import image_to_numpy
 from snare_ros.sim.scene import Scene, SceneObject
 
-STATUS = {0: "ok", 1: "unsure", 2: "bad expression", 3: "no objects", 4: "single object",
-          5: "vantage unreachable", 6: "camera timeout", 7: "error"}
 LAYOUTS = {2: ((0.5, -0.085), (0.5, 0.085)), 3: ((0.44, -0.09), (0.44, 0.09), (0.58, 0.0))}
 
 
@@ -104,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                 confidence = max(result.probabilities, default=0.0)
                 print(f"  {'blind ' if not record.visual else 'visual'} {record.annotation!r:45} -> {chosen:16} "
                       f"{'right' if correct else 'WRONG (' + referent + ')':24} p={confidence:.2f} "
-                      f"views={result.num_views} {time.monotonic() - start:5.1f} s  [{STATUS[result.status]}]",
+                      f"views={result.num_views} {time.monotonic() - start:5.1f} s  [{Status(result.status).name}]",
                       flush=True)
                 client.spin_until(lambda shown=shown: len(client.debug) > shown, 10, "the debug image")
                 image = cv2.cvtColor(image_to_numpy(client.debug[-1]), cv2.COLOR_RGB2BGR)

@@ -59,11 +59,6 @@ def clean_expression(text: str, max_chars: int) -> str:
     return cleaned
 
 
-def circular_view_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = np.abs(np.asarray(a) - np.asarray(b)) % NUM_VIEWS
-    return np.minimum(d, NUM_VIEWS - d)
-
-
 def predicted_views(estimated: np.ndarray, seen_azimuth_deg: float, azimuth_deg: float) -> np.ndarray:
     """Views each candidate would show from a camera at azimuth_deg, given its view estimated at seen_azimuth_deg.
 

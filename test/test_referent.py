@@ -8,10 +8,10 @@ import pytest
 from snare_ros.referent import (
     ExpressionError,
     choose_vantage,
-    circular_view_distance,
     clean_expression,
     debug_image,
     predicted_views,
+    view_steps_apart,
 )
 
 OPTIONS = {"left_high": 100.0, "right_high": -100.0, "left": 120.0, "right": -120.0}
@@ -41,7 +41,7 @@ def test_long_expressions_are_cut():
 
 def test_predicted_views_turn_with_the_camera():
     np.testing.assert_array_equal(predicted_views(np.array([0, 3, 7]), 180.0, 270.0), [2, 5, 1])
-    np.testing.assert_array_equal(circular_view_distance(np.array([0, 7, 4]), np.array([7, 0, 0])), [1, 1, 4])
+    assert [view_steps_apart(k) for k in (0, 1, 4, 7, -1, 9)] == [0, 1, 4, 1, 1, 1]
 
 
 def test_fixed_and_random_policies():
