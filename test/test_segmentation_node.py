@@ -100,6 +100,9 @@ class TestAgainstTheSim:
 
     def test_each_view_has_its_frame_stamp_and_camera_pose(self, probe):
         views = views_after(probe, 2, "two fresh views")
+        last = views[-1].header.stamp
+        probe.spin_until(lambda: any(m.header.stamp == last for m in probe.inbox["/wrist_camera/pose"]), 10,
+                         "the pose message of the last view")
         poses = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose for m in probe.inbox["/wrist_camera/pose"]}
         matched = [v for v in views if (v.header.stamp.sec, v.header.stamp.nanosec) in poses]
         assert matched, "no view carries the stamp of a camera frame"
@@ -135,6 +138,8 @@ class TestGroundTruthMode:
             p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
             segmentations = p.subscribe(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
             view = views_after(p, 2, "two ground-truth views")[-1]
+            p.spin_until(lambda: any(m.header.stamp == view.header.stamp for m in segmentations), 30,
+                         "the segmentation image of that view")
             body_ids = image_to_numpy(next(m for m in segmentations if m.header.stamp == view.header.stamp))
             p.close()
         assert len(view.objects) == 2
@@ -210,7 +215,7 @@ class TestBadInput:
         assert not {(h.stamp.sec, h.stamp.nanosec) for h in incomplete} & {
             (v.header.stamp.sec, v.header.stamp.nanosec) for v in rig.inbox[OBJECTS]}
         warning = "frames discarded incomplete: nothing with their stamp on /wrist_camera/pose"
-        rig.spin_until(lambda: warning in rig.log.read_text(), 10, "the warning")
+        rig.spin_until(lambda: warning in rig.log.read_text(), 30, "the warning")
         assert rig.log.read_text().count(warning) == 1
 
     def test_frames_faster_than_processing_drop_the_oldest(self, rig):
