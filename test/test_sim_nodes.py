@@ -59,10 +59,9 @@ def test_depth_at_a_known_object_matches_geometry(probe):
     assert result.status == 4 and result.result.success  # GoalStatus.STATUS_SUCCEEDED
     n = len(probe.inbox["/wrist_camera/pose"])
     probe.spin_until(lambda: len(probe.inbox["/wrist_camera/pose"]) > n + 2, 30, "frames after the move")
-    depth_msg = probe.inbox["/wrist_camera/depth/image_raw"][-1]
-    stamp = depth_msg.header.stamp
-    pose_msg = next(m for m in probe.inbox["/wrist_camera/pose"] if m.header.stamp == stamp)
-    info = next(m for m in probe.inbox["/wrist_camera/color/camera_info"] if m.header.stamp == stamp)
+    by_stamp = [{(m.header.stamp.sec, m.header.stamp.nanosec): m for m in probe.inbox[t]} for t in TOPICS]
+    stamp = max(set.intersection(*(set(d) for d in by_stamp)))  # the newest frame with all four messages
+    _, depth_msg, info, pose_msg = (d[stamp] for d in by_stamp)
     pose = msg_to_pose(pose_msg.pose)
     in_camera = pose.rotation.T @ (RED_BOX_TOP - pose.position)
     u, v, _ = intrinsics_from_info(info) @ (in_camera / in_camera[2])
