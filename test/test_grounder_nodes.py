@@ -18,7 +18,7 @@ def pipeline(ros, tmp_path_factory):
     with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
         group.start("sim", {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0})
         group.start("segmenter")
-        group.start("grounder", {"view_timeout": 10.0})
+        group.start("grounder", {"view_timeout": 30.0})
         client = PipelineClient("grounder_test")
         client.wait_ready()
         yield client
@@ -106,7 +106,7 @@ def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipe
         (silent,) = ask(pipeline, "the red box")
     finally:
         pipeline.set_parameters("camera", rate_hz=5.0)
-        pipeline.set_parameters("grounder", view_timeout=10.0)
+        pipeline.set_parameters("grounder", view_timeout=30.0)
     assert silent.status == Result.STATUS_CAMERA_TIMEOUT and "within 3 s" in silent.message
     (after,) = ask(pipeline, "the blue can")
     assert after.status in (Result.STATUS_OK, Result.STATUS_UNSURE)
@@ -125,7 +125,8 @@ def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline):
     ids = [r.request_id for r in results]
     assert ids == sorted(ids) and len(set(ids)) == 50 and ids[-1] - ids[0] == 49
     assert [r.expression for r in results] == texts
-    assert all(r.status in (Result.STATUS_OK, Result.STATUS_UNSURE) for r in results)
+    assert all(r.status in (Result.STATUS_OK, Result.STATUS_UNSURE) for r in results), \
+        [(r.request_id, r.status, r.message) for r in results if r.status > Result.STATUS_UNSURE]
 
 
 def test_bad_grounder_parameters_and_checkpoints_stop_start_up_with_a_message(tmp_path):

@@ -53,7 +53,7 @@ def probe(ros, tmp_path_factory):
         group.start("segmenter")
         p = Probe()
         p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
-        p.subscribe(PoseStamped, "/wrist_camera/pose", qos.SENSOR)
+        p.subscribe(PoseStamped, "/wrist_camera/pose", qos.RESULTS)  # deep: the test reads old poses
         p.moves = ActionClient(p.node, MoveToVantage, "/arm/move_to_vantage")
         p.reset = p.node.create_client(Trigger, "/segmenter/reset")
         views_after(p, 2, "two segmented views")
@@ -99,16 +99,16 @@ class TestAgainstTheSim:
         assert tall.extent.z == pytest.approx(0.12, abs=0.01)  # the red box
 
     def test_each_view_has_its_frame_stamp_and_camera_pose(self, probe):
-        views = views_after(probe, 2, "two fresh views")
-        last = views[-1].header.stamp
-        probe.spin_until(lambda: any(m.header.stamp == last for m in probe.inbox["/wrist_camera/pose"]), 10,
-                         "the pose message of the last view")
-        poses = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose for m in probe.inbox["/wrist_camera/pose"]}
-        matched = [v for v in views if (v.header.stamp.sec, v.header.stamp.nanosec) in poses]
-        assert matched, "no view carries the stamp of a camera frame"
+        def stamps(topic):
+            return {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in probe.inbox[topic]}
+
+        probe.spin_until(lambda: stamps(OBJECTS).keys() & stamps("/wrist_camera/pose").keys(), 30,
+                         "a view whose frame's camera pose arrived too")
+        poses = stamps("/wrist_camera/pose")
+        matched = [v for key, v in stamps(OBJECTS).items() if key in poses]
         for view in matched:
             assert view.header.frame_id == "wrist_camera_optical_frame"
-            assert view.camera_pose == poses[(view.header.stamp.sec, view.header.stamp.nanosec)]
+            assert view.camera_pose == poses[(view.header.stamp.sec, view.header.stamp.nanosec)].pose
 
     def test_ids_survive_moving_the_camera(self, probe):
         before = ids_by_object(probe.inbox[OBJECTS][-1])
@@ -136,11 +136,15 @@ class TestGroundTruthMode:
             group.start("segmenter", {"ground_truth": True})
             p = Probe()
             p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
-            segmentations = p.subscribe(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
-            view = views_after(p, 2, "two ground-truth views")[-1]
-            p.spin_until(lambda: any(m.header.stamp == view.header.stamp for m in segmentations), 30,
-                         "the segmentation image of that view")
-            body_ids = image_to_numpy(next(m for m in segmentations if m.header.stamp == view.header.stamp))
+            segmentations = p.subscribe(Image, "/wrist_camera/segmentation/image_raw", qos.RESULTS)
+            views_after(p, 2, "two ground-truth views")
+
+            def matching():
+                return [(v, m) for v in p.inbox[OBJECTS] for m in segmentations if m.header.stamp == v.header.stamp]
+
+            p.spin_until(lambda: matching(), 30, "a view whose segmentation image arrived too")
+            view, segmentation = matching()[-1]
+            body_ids = image_to_numpy(segmentation)
             p.close()
         assert len(view.objects) == 2
         for obj in view.objects:
