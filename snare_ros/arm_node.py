@@ -15,7 +15,7 @@ from snare_msgs.msg import GroundingResult
 from std_msgs.msg import Header
 
 from snare_ros import qos
-from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.node_runner import ParameterError, declare
 from snare_ros.ros_io import msg_to_pose, pose_to_msg
 from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
 from snare_ros.sim.world import SimWorld
@@ -126,14 +126,10 @@ class ArmNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Standalone: the arm on a private SimWorld (the `sim` executable shares one with the camera)."""
-    from snare_ros.sim_node import SimNode
+    """Standalone: the arm on a private SimWorld (the `sim` executable shares one world)."""
+    from snare_ros.sim_node import run_with_world
 
-    def nodes():
-        world = SimWorld()
-        return [SimNode(world), ArmNode(world)]
-
-    return run(nodes, argv)
+    return run_with_world([ArmNode], argv)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from snare_ros import qos
-from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.node_runner import ParameterError, declare
 from snare_ros.ros_io import camera_info, numpy_to_image, pose_to_msg
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.world import SimWorld
@@ -76,14 +76,10 @@ class CameraNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Standalone: the camera on a private SimWorld (the `sim` executable shares one with the arm)."""
-    from snare_ros.sim_node import SimNode
+    """Standalone: the camera on a private SimWorld (the `sim` executable shares one world)."""
+    from snare_ros.sim_node import run_with_world
 
-    def nodes():
-        world = SimWorld()
-        return [SimNode(world), CameraNode(world)]
-
-    return run(nodes, argv)
+    return run_with_world([CameraNode], argv)
 
 
 if __name__ == "__main__":

@@ -81,15 +81,21 @@ class SimNode(Node):
         return response
 
 
+def run_with_world(drivers: list[type[Node]], argv: list[str] | None = None) -> int:
+    """Run SimNode and the given driver node classes (camera, arm) around one new SimWorld."""
+
+    def nodes():
+        world = SimWorld()
+        return [SimNode(world), *(driver(world) for driver in drivers)]
+
+    return run(nodes, argv)
+
+
 def main(argv: list[str] | None = None) -> int:
     from snare_ros.arm_node import ArmNode
     from snare_ros.camera_node import CameraNode
 
-    def nodes():
-        world = SimWorld()
-        return [SimNode(world), ArmNode(world), CameraNode(world)]
-
-    return run(nodes, argv)
+    return run_with_world([ArmNode, CameraNode], argv)
 
 
 if __name__ == "__main__":
