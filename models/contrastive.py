@@ -1,8 +1,10 @@
-"""CLIP-style training of the offline encoder pair on SimSNARE's train fold, then frozen.
+"""CLIP-style pre-training of the offline encoder pair on captions of SimSNARE's train-fold views, then frozen.
 
-Each step pairs an expression with a random view of its referent; the record's distractor (same
-category in SimSNARE's adversarial folds) joins the batch as a hard negative image. Pairs that share an
-object or an expression are positives of each other, not negatives.
+Like CLIP, the pair learns from images and text about what each image shows (per-view captions, see
+snare_ros.dataset.simsnare.captions), not from the referring expressions the grounding heads learn
+from. Each step takes a batch of views, another view of each one's object (so the features must tell
+views apart) and a view of another object of its category (so they must tell look-alikes apart); a
+caption is a positive of every image in the batch its facts are true of, not just of its own.
 """
 
 from __future__ import annotations
@@ -17,19 +19,21 @@ import torch
 import torch.nn.functional as F  # noqa: N812
 from tqdm import tqdm
 
-from snare_ros.dataset.snare_format import NUM_VIEWS, Record, view_key
+from snare_ros.dataset.simsnare.captions import object_captions, view_facts
+from snare_ros.dataset.snare_format import NUM_VIEWS, view_key
 
 from .encoders import MiniLMCNNEncoder, minilm_embeddings, resize_crops
 
 
 @dataclass(frozen=True)
 class ContrastiveConfig:
-    epochs: int = 10
-    batch_size: int = 128
+    epochs: int = 5
+    batch_size: int = 64  # anchor views per step; the step holds three times as many images
     lr: float = 1e-3
     weight_decay: float = 1e-4
     resolution: int = 64
     max_shift: int = 3
+    captions_per_view: int = 3
 
 
 def load_view_images(views_dir: str | Path, object_ids: list[str], resolution: int,
@@ -62,54 +66,94 @@ def shifted(images: torch.Tensor, max_shift: int, generator: torch.Generator) ->
                                                                                             strict=True)])
 
 
-def positives(text_ids: torch.Tensor, object_ids: torch.Tensor, image_text_ids: torch.Tensor,
-              image_object_ids: torch.Tensor) -> torch.Tensor:
-    """Target distribution per text row over images: those of its object or of its very expression."""
-    same = (object_ids[:, None] == image_object_ids[None, :]) | (text_ids[:, None] == image_text_ids[None, :])
-    return same.float() / same.float().sum(dim=1, keepdim=True)
+@dataclass(frozen=True)
+class CaptionSet:
+    """Captions of every view with their facts as multi-hot rows, and each view's facts likewise."""
+
+    texts: list[str]
+    image_of_caption: torch.Tensor  # [C] flat image index (object row * 8 + view)
+    caption_facts: torch.Tensor  # [C, F] float 0/1
+    image_facts: torch.Tensor  # [O * 8, F] float 0/1
+    captions_of_image: list[torch.Tensor]  # flat image index -> caption rows
+
+    @classmethod
+    def build(cls, objects: list[dict], per_view: int, rng: np.random.Generator) -> CaptionSet:
+        images = [view_facts(obj, v) for obj in objects for v in range(NUM_VIEWS)]
+        captions = [(o * NUM_VIEWS + v, text, facts) for o, obj in enumerate(objects)
+                    for v, view in enumerate(object_captions(obj, rng, per_view)) for text, facts in view]
+        vocabulary = {fact: i for i, fact in enumerate(sorted(set().union(*images)))}
+
+        def multi_hot(sets: list[frozenset[str]]) -> torch.Tensor:
+            out = torch.zeros((len(sets), len(vocabulary)))
+            for row, facts in enumerate(sets):
+                out[row, [vocabulary[f] for f in facts]] = 1.0
+            return out
+
+        image_of_caption = torch.tensor([c[0] for c in captions])
+        order = torch.argsort(image_of_caption, stable=True)
+        counts = torch.bincount(image_of_caption, minlength=len(images)).tolist()
+        return cls([c[1] for c in captions], image_of_caption, multi_hot([c[2] for c in captions]),
+                   multi_hot(images), list(order.split(counts)))
 
 
-def contrastive_loss(text: torch.Tensor, images: torch.Tensor, scale: torch.Tensor, text_ids: torch.Tensor,
-                     image_object_ids: torch.Tensor) -> torch.Tensor:
-    """text [B, D] against images [B + K, D]: the first B are the texts' referents, the rest hard negatives."""
-    batch = len(text)
+def true_of(caption_facts: torch.Tensor, image_facts: torch.Tensor) -> torch.Tensor:
+    """[T, I] bool: caption t's facts are all facts of image i."""
+    return (caption_facts @ (1.0 - image_facts).T) == 0
+
+
+def contrastive_loss(text: torch.Tensor, images: torch.Tensor, scale: torch.Tensor,
+                     positive: torch.Tensor) -> torch.Tensor:
+    """Symmetric InfoNCE over text [N, D] and images [N, D] (row i of each a true pair), with every
+    true pair of the batch (positive [N, N]) in the targets."""
     logits = scale.exp().clamp(max=100.0) * F.normalize(text, dim=-1) @ F.normalize(images, dim=-1).T
-    image_text_ids = torch.cat([text_ids, text_ids.new_full((len(images) - batch,), -1)])
-    object_ids = image_object_ids[:batch]
-    text_to_image = positives(text_ids, object_ids, image_text_ids, image_object_ids)
-    image_to_text = positives(text_ids, object_ids, text_ids, object_ids)
-    loss_text = -(text_to_image * logits.log_softmax(dim=1)).sum(dim=1).mean()
-    loss_image = -(image_to_text * logits[:, :batch].T.log_softmax(dim=1)).sum(dim=1).mean()
+    target = positive.float()
+    loss_text = -(target / target.sum(1, keepdim=True) * logits.log_softmax(dim=1)).sum(dim=1).mean()
+    loss_image = -(target.T / target.sum(0)[:, None] * logits.T.log_softmax(dim=1)).sum(dim=1).mean()
     return (loss_text + loss_image) / 2
 
 
-def train_encoder(records: list[Record], images: np.ndarray, object_row: dict[str, int], config: ContrastiveConfig,
-                  seed: int = 0, progress: bool = True) -> MiniLMCNNEncoder:
-    """Train projection + CNN on (expression, referent view) pairs of labelled records; returned frozen."""
+def batch_images(anchors: torch.Tensor, category_of: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Flat image indices: the anchors, another view of each anchor's object, a view of another object
+    of its category (or any other object when it is its category's only one)."""
+    objects, views = anchors // NUM_VIEWS, anchors % NUM_VIEWS
+    other_view = (views + torch.randint(1, NUM_VIEWS, views.shape, generator=generator)) % NUM_VIEWS
+    same_category = (category_of[None, :] == category_of[objects][:, None]).float()
+    score = torch.rand(len(anchors), len(category_of), generator=generator) + 2 * same_category
+    score[torch.arange(len(anchors)), objects] = -1.0
+    look_alike = score.argmax(dim=1)
+    any_view = torch.randint(NUM_VIEWS, views.shape, generator=generator)
+    return torch.cat([anchors, objects * NUM_VIEWS + other_view, look_alike * NUM_VIEWS + any_view])
+
+
+def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveConfig, seed: int = 0,
+                  progress: bool = True) -> MiniLMCNNEncoder:
+    """Pre-train projection + CNN on captions of the objects' views (images[i] are objects[i]'s 8 views);
+    returned frozen."""
     torch.manual_seed(seed)
     generator = torch.Generator().manual_seed(seed)
-    labelled = [r for r in records if r.ans is not None]
-    annotations = sorted({r.annotation for r in labelled})
-    text_row = {a: i for i, a in enumerate(annotations)}
-    sentence = minilm_embeddings(annotations, progress=progress)
-    referent = torch.tensor([object_row[r.objects[r.ans]] for r in labelled])
-    distractor = torch.tensor([object_row[r.objects[1 - r.ans]] for r in labelled])
-    text_index = torch.tensor([text_row[r.annotation] for r in labelled])
-    all_images = torch.from_numpy(images)
+    captions = CaptionSet.build(objects, config.captions_per_view, np.random.default_rng(seed))
+    unique = sorted(set(captions.texts))
+    text_row = {t: i for i, t in enumerate(unique)}
+    sentence = minilm_embeddings(unique, progress=progress)[torch.tensor([text_row[t] for t in captions.texts])]
+    categories = sorted({obj["category"] for obj in objects})
+    category_of = torch.tensor([categories.index(obj["category"]) for obj in objects])
+    flat_images = torch.from_numpy(images).flatten(0, 1)
     encoder = MiniLMCNNEncoder(config.resolution)
     scale = torch.nn.Parameter(torch.tensor(float(np.log(1 / 0.07))))
     optimiser = torch.optim.AdamW([*encoder.parameters(), scale], lr=config.lr, weight_decay=config.weight_decay)
-    steps = config.epochs * ((len(labelled) + config.batch_size - 1) // config.batch_size)
+    steps = config.epochs * ((len(flat_images) + config.batch_size - 1) // config.batch_size)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=config.lr, total_steps=steps)
     bar = tqdm(total=steps, desc="contrastive encoder", disable=not progress)
     for _ in range(config.epochs):
         encoder.train()
-        for rows in torch.randperm(len(labelled), generator=generator).split(config.batch_size):
-            objects = torch.cat([referent[rows], distractor[rows]])
-            views = torch.randint(NUM_VIEWS, (len(objects),), generator=generator)
-            batch_images = shifted(all_images[objects, views], config.max_shift, generator)
-            loss = contrastive_loss(encoder.project_text(sentence[text_index[rows]]), encoder.image_net(batch_images),
-                                    scale, text_index[rows], objects)
+        for anchors in torch.randperm(len(flat_images), generator=generator).split(config.batch_size):
+            members = batch_images(anchors, category_of, generator)
+            rows = torch.stack([options[torch.randint(len(options), (1,), generator=generator)][0]
+                                for options in (captions.captions_of_image[i] for i in members.tolist())])
+            positive = true_of(captions.caption_facts[rows], captions.image_facts[members])
+            loss = contrastive_loss(encoder.project_text(sentence[rows]),
+                                    encoder.image_net(shifted(flat_images[members], config.max_shift, generator)),
+                                    scale, positive)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()

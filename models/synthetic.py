@@ -8,6 +8,7 @@ Folds follow the real release: test records carry no labels, val lists a few one
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -70,7 +71,7 @@ def synthetic_snare(root: str | Path, **kwargs) -> FeatureData:
 
 
 COLOURS = {"red": (200, 40, 40), "green": (40, 170, 60), "blue": (40, 70, 200), "yellow": (220, 200, 40)}
-SHAPES = ("box", "ball", "cone")
+SHAPES = ("box", "bowl", "vase")  # SimSNARE categories, drawn as a square, a disc and a triangle
 
 
 def draw_view(colour: tuple[int, int, int], shape: str, view: int, size: int) -> np.ndarray:
@@ -84,7 +85,7 @@ def draw_view(colour: tuple[int, int, int], shape: str, view: int, size: int) ->
     c, r = size // 2, size // 3
     if shape == "box":
         cv2.rectangle(image, (c - r, c - r), (c + r, c + r), colour, -1)
-    elif shape == "ball":
+    elif shape == "bowl":
         cv2.circle(image, (c, c), r, colour, -1)
     else:
         cv2.fillPoly(image, [np.array([[c, c - r], [c - r, c + r], [c + r, c + r]])], colour)
@@ -94,11 +95,22 @@ def draw_view(colour: tuple[int, int, int], shape: str, view: int, size: int) ->
     return image
 
 
+def object_entry(colour: str, shape: str) -> dict:
+    """An objects.json entry in SimSNARE's schema for a drawn shape."""
+    every_view = list(range(NUM_VIEWS))
+    return {"category": shape, "fold": "train", "seed": 0, "visible": {"label": every_view},
+            "countable": {"label": every_view},
+            "attributes": {"color": colour, "colors": sorted({colour, "black"}), "part_colors": {"label": "black"},
+                           "parts": {"label": 1}, "shape": [], "height": 0.1, "width": 0.1,
+                           "part_sizes": {"label": 0.02}}}
+
+
 def synthetic_simsnare(root: str | Path, objects_per_kind: int = 2, records: dict[str, int] | None = None,
                        size: int = 64, seed: int = 0) -> dict[str, Path]:
-    """A tiny SimSNARE-layout set: views/<id>-<6..13>.png and {train,val,test}.json (all labelled).
+    """A tiny SimSNARE-layout set: views/<id>-<6..13>.png, {train,val,test}.json (all labelled) and
+    objects.json (every object in the train fold, for encoder pre-training).
 
-    Objects are coloured shapes; visual expressions name the colour, blind ones the shape.
+    Objects are coloured shapes with a black label; visual expressions name the colour, blind ones the shape.
     """
     import cv2
 
@@ -113,6 +125,7 @@ def synthetic_simsnare(root: str | Path, objects_per_kind: int = 2, records: dic
             rgb = draw_view(COLOURS[colour], shape, v, size)
             cv2.imwrite(str(root / "views" / f"{view_key(obj, v)}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
     ids = sorted(objects)
+    (root / "objects.json").write_text(json.dumps({obj: object_entry(*objects[obj]) for obj in ids}))
     paths = {}
     for fold, count in records.items():
         fold_records = []

@@ -12,6 +12,7 @@ interrupted run leaves valid outputs for the seeds it finished.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import sys
@@ -56,6 +57,14 @@ def load_config(path: str | Path, overrides: list[str]) -> dict:
     return config
 
 
+def train_fold_objects(path: Path) -> dict[str, dict]:
+    """SimSNARE's objects.json entries of the train fold: the only objects the encoder may see."""
+    objects = {o: entry for o, entry in json.loads(path.read_text()).items() if entry["fold"] == "train"}
+    if not objects:
+        raise ValueError(f"{path}: no train-fold objects to pre-train the encoder on")
+    return objects
+
+
 def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress: bool) -> tuple[dict, FeatureData,
                                                                                                MiniLMCNNEncoder | None]:
     """The encoder description, the feature files, and our own encoder's module when it has weights."""
@@ -66,13 +75,11 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     encoder_file = out_dir / "encoder.pt"
     cache_dir = Path(data_config.get("cache_dir", "data/cache"))
     if "encoder" in stages or not encoder_file.is_file():
-        from snare_ros.dataset.snare_format import load_records
-
-        train_records = load_records(folds["train"])
-        objects = sorted({o for r in train_records for o in r.objects})
+        objects = train_fold_objects(Path(data_config["objects"]))
+        ids = sorted(objects)
         contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"]})
-        images = load_view_images(data_config["views"], objects, contrastive.resolution, cache_dir)
-        encoder = train_encoder(train_records, images, {o: i for i, o in enumerate(objects)}, contrastive,
+        images = load_view_images(data_config["views"], ids, contrastive.resolution, cache_dir)
+        encoder = train_encoder([objects[o] for o in ids], images, contrastive,
                                 seed=int(config.get("encoder_seed", 0)), progress=progress)
         save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}}, {"encoder": encoder})
     else:

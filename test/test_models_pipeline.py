@@ -36,7 +36,8 @@ def simsnare_output(tmp_path_factory):
     folds = synthetic_simsnare(root / "data")
     config = write_config(root / "config.yaml", "config/models/simsnare.yaml", **{
         "output": str(root / "out"), "data.folds": {k: str(v) for k, v in folds.items()},
-        "data.views": str(root / "data" / "views"), "data.features_dir": str(root / "features"),
+        "data.views": str(root / "data" / "views"),
+        "data.objects": str(root / "data" / "objects.json"), "data.features_dir": str(root / "features"),
         "data.cache_dir": str(root / "cache"), "encoder.resolution": 32, "contrastive.epochs": 3,
         "train.epochs": 2})
     assert main(["--config", str(config), "--seeds", "0", "--no-progress",
@@ -73,9 +74,9 @@ def crops_of(kinds, views):
 @pytest.mark.parametrize("head", ["zero-shot", "match", "lagor"])
 def test_shipped_checkpoint_decides_for_any_table(simsnare_output, head):
     model = load_grounding_model(simsnare_output / "shipped.pt", head=head)
-    text = model.encode_text(["a red thing", "the ball"])
+    text = model.encode_text(["a red thing", "the bowl"])
     assert text.shape == (2, 512)
-    kinds = [("red", "box"), ("blue", "ball"), ("green", "cone")]
+    kinds = [("red", "box"), ("blue", "bowl"), ("green", "vase")]
     three_once = model.encode_images(crops_of(kinds, [0]))
     assert three_once.shape == (3, 512)
     decision = model.decide(text[0], three_once[:, None])

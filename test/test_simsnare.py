@@ -8,6 +8,7 @@ import pybullet as p
 import pytest
 
 from snare_ros.dataset.simsnare import load_object
+from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.simsnare.expressions import candidate_claims, describe, discriminative
 from snare_ros.dataset.simsnare.generate import (
     FOLDS,
@@ -150,3 +151,19 @@ def test_a_larger_preset_grows_from_a_smaller_ones_renders(dataset, tmp_path):
     some_id = sorted(small_ids)[0]
     assert (tmp_path / "views" / f"{view_key(some_id, 0)}.png").samefile(out / "views" / f"{view_key(some_id, 0)}.png")
     assert sum(f["objects"] for f in summary["folds"].values()) == len(large_ids)
+
+
+def test_view_captions_state_only_what_their_view_shows(dataset):
+    out, _ = dataset
+    rng = np.random.default_rng(0)
+    hidden_somewhere = 0
+    for entry in objects_index(out).values():
+        for view, captions in enumerate(object_captions(entry, rng, per_view=3)):
+            assert captions
+            for _, facts in captions:
+                assert facts <= view_facts(entry, view) and f"noun:{entry['category']}" in facts
+            for role, views in entry["visible"].items():
+                if view not in views:
+                    hidden_somewhere += 1
+                    assert all(f"part:{role}" not in facts for _, facts in captions)
+    assert hidden_somewhere

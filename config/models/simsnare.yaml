@@ -4,11 +4,12 @@ name: SimSNARE, offline encoders (MiniLM + CNN)
 output: outputs/models/simsnare
 encoder: {kind: minilm-cnn, resolution: 64}
 encoder_seed: 0
-contrastive: {epochs: 10, batch_size: 128, lr: 0.001, weight_decay: 0.0001, max_shift: 3}
+contrastive: {epochs: 5, batch_size: 64, lr: 0.001, weight_decay: 0.0001, max_shift: 3, captions_per_view: 3}
 data:
-  folds: {train: data/simsnare/train.json, val: data/simsnare/val.json, test: data/simsnare/test.json}
-  views: data/simsnare/views
-  features_dir: data/features/simsnare-minilm-cnn
+  folds: {train: data/simsnare_full/train.json, val: data/simsnare_full/val.json, test: data/simsnare_full/test.json}
+  views: data/simsnare_full/views
+  objects: data/simsnare_full/objects.json
+  features_dir: data/features/simsnare-full-minilm-cnn
   cache_dir: data/cache
 # SimSNARE's train fold has ~11x fewer expressions than SNARE's, so at the authors' 5e-5 LaGOR's view
 # estimator (trained from scratch) would get a small fraction of the paper's updates: it gets MATCH's rate.

@@ -1,0 +1,108 @@
+"""Per-view captions: what one view of an object shows, as alt-text a web image might carry.
+
+The offline image encoder is pre-trained on these captions, not on the referring expressions, so
+that it plays CLIP's part: aligned with language about what is in an image, but never shown the
+SimSNARE task (two objects, comparisons, negation). A caption only names parts its view shows and
+sometimes says where the camera is, so the features it teaches are view-dependent, as CLIP's are.
+
+A caption comes with its facts ("noun:mug", "part:handle", "view:2", ...); a caption is true of an
+image when its facts are a subset of the image's (view_facts), which is how pre-training tells true
+pairs from false ones within a batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.sim.objects import COLOR_SYNONYMS
+
+from .language import COUNTABLE, NOUNS, NUMBER_WORDS, PARTS, SHAPE_PHRASES
+
+VIEW_PHRASES = ("from the front", "from the front left", "from the left", "from the back left", "from behind",
+                "from the back right", "from the right", "from the front right")
+PREFIXES = ("", "", "a photo of", "a picture of", "a render of", "an image of")
+COLOR_RATE, SHAPE_RATE, PART_RATE, PART_COLOR_RATE, COUNT_RATE, VIEW_RATE = 0.8, 0.35, 0.5, 0.4, 0.5, 0.3
+
+
+def view_facts(obj: dict, view: int) -> frozenset[str]:
+    """Everything a caption may say of this view of obj (an objects.json entry)."""
+    attributes = obj["attributes"]
+    facts = {f"noun:{obj['category']}", f"color:{attributes['color']}", f"view:{view}"}
+    facts |= {f"shape:{word}" for word in attributes["shape"]}
+    for role, count in attributes["parts"].items():
+        if view not in obj["visible"].get(role, ()):
+            continue
+        facts |= {f"part:{role}", f"part_color:{role}:{attributes['part_colors'][role]}"}
+        if role in COUNTABLE and view in obj["countable"].get(role, ()):
+            facts.add(f"count:{role}:{count}")
+    return frozenset(facts)
+
+
+def pick(options, rng: np.random.Generator):
+    return options[int(rng.integers(len(options)))]
+
+
+def part_phrase(role: str, count: int, color: str | None, counted: bool, rng: np.random.Generator) -> str:
+    singular, plurals, _ = PARTS[role]
+    word = pick(plurals if count > 1 else singular, rng)
+    color_word = f"{pick(COLOR_SYNONYMS[color], rng)} " if color else ""
+    if counted:
+        number = "one" if count == 1 else (NUMBER_WORDS[count] if count < len(NUMBER_WORDS) else str(count))
+        return f"{number} {color_word}{word}"
+    if count > 1:
+        return f"{color_word}{word}"
+    return f"{'an' if (color_word or word)[0] in 'aeiou' else 'a'} {color_word}{word}"
+
+
+def caption(obj: dict, view: int, rng: np.random.Generator) -> tuple[str, frozenset[str]]:
+    """One caption of this view and the facts it states (always a subset of view_facts)."""
+    attributes = obj["attributes"]
+    facts = {f"noun:{obj['category']}"}
+    words: list[str] = []
+    if rng.random() < SHAPE_RATE and attributes["shape"]:
+        shape = pick(sorted(attributes["shape"]), rng)
+        facts.add(f"shape:{shape}")
+    else:
+        shape = ""
+    if shape and shape not in SHAPE_PHRASES:
+        words.append(shape)
+    if rng.random() < COLOR_RATE:
+        words.append(pick(COLOR_SYNONYMS[attributes["color"]], rng))
+        facts.add(f"color:{attributes['color']}")
+    words.append(pick(NOUNS[obj["category"]], rng))
+    withs = [SHAPE_PHRASES[shape].removeprefix("with ")] if shape in SHAPE_PHRASES else []
+    for role, count in sorted(attributes["parts"].items()):
+        if view not in obj["visible"].get(role, ()) or rng.random() >= PART_RATE:
+            continue
+        color = attributes["part_colors"][role] if rng.random() < PART_COLOR_RATE else None
+        counted = role in COUNTABLE and view in obj["countable"].get(role, ()) and rng.random() < COUNT_RATE
+        withs.append(part_phrase(role, count, color, counted, rng))
+        facts.add(f"part:{role}")
+        if color:
+            facts.add(f"part_color:{role}:{color}")
+        if counted:
+            facts.add(f"count:{role}:{count}")
+    noun_phrase = " ".join(words)
+    article = "an" if noun_phrase[0] in "aeiou" else "a"
+    text = " ".join(filter(None, [pick(PREFIXES, rng), article, noun_phrase]))
+    if withs:
+        text += " with " + " and ".join(withs)
+    if rng.random() < VIEW_RATE:
+        text += f", seen {VIEW_PHRASES[view]}"
+        facts.add(f"view:{view}")
+    return text, frozenset(facts)
+
+
+def object_captions(obj: dict, rng: np.random.Generator, per_view: int) -> list[list[tuple[str, frozenset[str]]]]:
+    """[view][k] -> (caption, facts): per_view different captions of each of the 8 views where possible."""
+    out = []
+    for view in range(NUM_VIEWS):
+        captions: dict[str, frozenset[str]] = {}
+        for _ in range(per_view * 4):
+            text, facts = caption(obj, view, rng)
+            captions.setdefault(text, facts)
+            if len(captions) == per_view:
+                break
+        out.append(list(captions.items()))
+    return out
