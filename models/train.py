@@ -13,14 +13,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import shutil
 import sys
 import time
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import torch
 import yaml
+from tqdm import tqdm
 
 from .checkpoint import load_module_weights, read_checkpoint, save_checkpoint
 from .contrastive import ContrastiveConfig, load_view_images, train_encoder
@@ -102,6 +106,22 @@ def run_seed(rows: list[RunSpec], folds: dict[str, FeatureFold], train: TrainCon
     return trained
 
 
+def trained_seeds(rows: list[RunSpec], folds: dict[str, FeatureFold], train: TrainConfig, seeds: list[int],
+                  jobs: int, progress: bool) -> Iterator[tuple[int, dict[str, tuple[TrainedHead, float]]]]:
+    """Each seed's trained rows, in seed order; with jobs > 1 seeds train in parallel processes (one
+    thread each), which is how a small-MLP workload uses more than one core."""
+    if jobs == 1:
+        for seed in seeds:
+            yield seed, run_seed(rows, folds, train, seed, progress)
+        return
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork"), initializer=torch.set_num_threads,
+                             initargs=(1,)) as pool:
+        futures = [pool.submit(run_seed, rows, folds, train, seed, False) for seed in seeds]
+        for seed, future in tqdm(zip(seeds, futures, strict=True), total=len(seeds), desc="seeds",
+                                 disable=not progress):
+            yield seed, future.result()
+
+
 def seed_record(trained: TrainedHead, seconds: float) -> dict:
     out = {"val": trained.val.metrics, "best_epoch": trained.best_epoch, "seconds": round(seconds, 2)}
     if trained.test is not None:
@@ -149,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--stages", default=",".join(STAGES), help=f"comma-separated subset of {STAGES}")
     parser.add_argument("--ship", type=Path, help="copy the resulting checkpoint here")
+    parser.add_argument("--jobs", type=int, default=1, help="seeds trained in parallel processes")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     torch.set_num_threads(int(os.environ.get("SNARE_THREADS", "1")))
@@ -170,8 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     ship_seed = int(config["ship"].get("seed", seeds[0]))
     results: dict[str, dict[str, dict]] = {r.name: {} for r in rows}
     fingerprint, shipped, table = data.fingerprint(), None, ""
-    for done, seed in enumerate(seeds, start=1):
-        trained = run_seed(rows, folds, train, seed, progress)
+    for done, (seed, trained) in enumerate(trained_seeds(rows, folds, train, seeds, args.jobs, progress), start=1):
         for name, (t, seconds) in trained.items():
             results[name][str(seed)] = seed_record(t, seconds)
         write_json(out_dir / "results.json", results)

@@ -125,3 +125,18 @@ def test_real_snare_layout_trains_evaluates_and_writes_leaderboard(tmp_path):
     trained = results["MATCH one"]["0"]["val"]["all"]
     assert abs(evaluated["match"]["val"]["all"] - trained) < 2.0  # float16 storage moves few decisions
     assert (tmp_path / "board" / "lagor_test_results.json").is_file()
+
+
+def test_parallel_seeds_give_the_same_results_as_one_process(tmp_path):
+    data = synthetic_snare(tmp_path / "snare", objects=30, records={"train": 200, "val": 40, "test": 20})
+    results = {}
+    for jobs in (1, 2):
+        config = write_config(tmp_path / f"config{jobs}.yaml", "config/models/snare.yaml", **{
+            "output": str(tmp_path / f"out{jobs}"), "data.folds": {k: str(v) for k, v in data.folds.items()},
+            "data.image_features": str(data.image_features), "data.text_features": str(data.text_features),
+            "train.epochs": 1})
+        assert main(["--config", str(config), "--seeds", "0-1", "--jobs", str(jobs), "--no-progress"]) == 0
+        results[jobs] = json.loads((tmp_path / f"out{jobs}" / "results.json").read_text())
+    for row, seeds in results[1].items():
+        for seed, record in seeds.items():
+            assert results[2][row][seed]["val"] == record["val"], (row, seed)
