@@ -11,8 +11,9 @@ data:
   objects: data/simsnare_full/objects.json
   features_dir: data/features/simsnare-full-minilm-cnn
   cache_dir: data/cache
-# SimSNARE's train fold has ~11x fewer expressions than SNARE's, so at the authors' 5e-5 LaGOR's view
-# estimator (trained from scratch) would get a small fraction of the paper's updates: it gets MATCH's rate.
+# SimSNARE's train fold has ~2.7x fewer expressions than SNARE's, so at the authors' 5e-5 LaGOR's view
+# estimator (trained from scratch) would get a fraction of the paper's updates: it gets MATCH's rate. It
+# shares no weights with the referent scorer (as in the authors' code), so this changes no referent score.
 train: {epochs: 50, batch_size: 64, lr_match: 0.001, lr_lagor: 0.00005, lr_view: 0.001, dropout: 0.1,
         label_smoothing: 0.1, view_loss_weight: 1.0, referent_loss_weight: 0.2}
 rows:
