@@ -142,6 +142,16 @@ def write_report(out_dir: Path, config: dict, results: dict, seeds: list[int], f
     return table, summary
 
 
+def rewrite_report(out_dir: Path, config: dict) -> str:
+    """summary.json, table.md and plot.png again from results.json, with the config's current rows and
+    comparisons (say, after adding a t-test); the data fingerprint and command stay those of the run."""
+    results = json.loads((out_dir / "results.json").read_text())
+    run = json.loads((out_dir / "summary.json").read_text())
+    seeds = sorted({int(seed) for per_seed in results.values() for seed in per_seed})
+    table, _ = write_report(out_dir, config, results, seeds, run["data_fingerprint"], run["command"])
+    return table
+
+
 def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniLMCNNEncoder | None,
                     trained: dict[str, TrainedHead], gains: dict[str, dict], summary: dict, fingerprint: str,
                     command: str) -> None:
@@ -170,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stages", default=",".join(STAGES), help=f"comma-separated subset of {STAGES}")
     parser.add_argument("--ship", type=Path, help="copy the resulting checkpoint here")
     parser.add_argument("--jobs", type=int, default=1, help="seeds trained in parallel processes")
+    parser.add_argument("--report-only", action="store_true",
+                        help="rewrite the table, tests and plot from the output folder's results.json; train nothing")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     torch.set_num_threads(int(os.environ.get("SNARE_THREADS", "1")))
@@ -178,6 +190,9 @@ def main(argv: list[str] | None = None) -> int:
     stages, progress = set(args.stages.split(",")), not args.no_progress
     out_dir = Path(config["output"])
     out_dir.mkdir(parents=True, exist_ok=True)
+    if args.report_only:
+        print(rewrite_report(out_dir, config))
+        return 0
     encoder_spec, data, encoder = encoder_and_features(config, stages, out_dir, progress)
     if "heads" not in stages:
         return 0

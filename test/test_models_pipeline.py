@@ -140,3 +140,11 @@ def test_parallel_seeds_give_the_same_results_as_one_process(tmp_path):
     for row, seeds in results[1].items():
         for seed, record in seeds.items():
             assert results[2][row][seed]["val"] == record["val"], (row, seed)
+    extra = {"better": "MATCH one", "worse": "zero-shot one", "fold": "val"}
+    config = yaml.safe_load((tmp_path / "config1.yaml").read_text())
+    config["comparisons"].append(extra)
+    (tmp_path / "config1.yaml").write_text(yaml.safe_dump(config))
+    assert main(["--config", str(tmp_path / "config1.yaml"), "--report-only"]) == 0
+    summary = json.loads((tmp_path / "out1" / "summary.json").read_text())
+    assert {k: summary["tests"][-1][k] for k in extra} == extra and summary["seeds"] == [0, 1]
+    assert json.loads((tmp_path / "out1" / "results.json").read_text()) == results[1]

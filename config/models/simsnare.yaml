@@ -25,13 +25,15 @@ rows:
   - {name: MATCH all, head: match, views: all, pool: max}
   - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
 # Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
-# maxpool, is in snare.yaml) plus the two the acceptance asks for; Bonferroni over all six.
+# maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds; Bonferroni over all eight.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
   - {better: LaGOR two, worse: MATCH all, fold: val}
   - {better: LaGOR two, worse: MATCH all, fold: test}
+  - {better: MATCH one, worse: zero-shot one, fold: val}
   - {better: MATCH one, worse: zero-shot one, fold: test}
+  - {better: MATCH all, worse: MATCH one, fold: val}
   - {better: MATCH all, worse: MATCH one, fold: test}
 ship:
   seed: 0
