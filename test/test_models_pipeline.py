@@ -51,10 +51,11 @@ def test_simsnare_run_writes_table_results_and_plot(simsnare_output):
     assert set(results["LaGOR two"]) == {"0"}
     assert {"view_exact", "view_within_one"} <= set(results["LaGOR two"]["0"]["test"])
     table = (out / "table.md").read_text()
-    assert "| MATCH one | one |" in table and "Bonferroni over 6 tests" in table
+    comparisons = yaml.safe_load(open("config/models/simsnare.yaml"))["comparisons"]
+    assert "| MATCH one | one |" in table and f"Bonferroni over {len(comparisons)} tests" in table
     assert (out / "plot.png").stat().st_size > 1000
     summary = json.loads((out / "summary.json").read_text())
-    assert len(summary["tests"]) == 6 and summary["seeds"] == [0]
+    assert len(summary["tests"]) == len(comparisons) and summary["seeds"] == [0]
     assert (simsnare_output / "features" / "image_features.json.gz").is_file()
 
 
