@@ -86,10 +86,10 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
         encoder = train_encoder([objects[o] for o in ids], images, contrastive,
                                 seed=int(config.get("encoder_seed", 0)), progress=progress)
         save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}}, {"encoder": encoder})
-    else:
-        meta, tensors = read_checkpoint(encoder_file)
-        encoder = MiniLMCNNEncoder(int(meta["encoder"]["resolution"]))
-        load_module_weights(encoder_file, encoder, "encoder", tensors)
+    # Always the weights as stored (float16), so features match those of any later run and of the checkpoint.
+    meta, tensors = read_checkpoint(encoder_file)
+    encoder = MiniLMCNNEncoder(int(meta["encoder"]["resolution"]))
+    load_module_weights(encoder_file, encoder, "encoder", tensors)
     data = extract_features(encoder, folds, Path(data_config["views"]), Path(data_config["features_dir"]),
                             cache_dir, progress)
     return encoder.spec(), data, encoder

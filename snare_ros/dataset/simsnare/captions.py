@@ -17,6 +17,7 @@ import numpy as np
 from snare_ros.dataset.snare_format import NUM_VIEWS
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
+from .expressions import article, pick
 from .language import COUNTABLE, NOUNS, NUMBER_WORDS, PARTS, SHAPE_PHRASES
 
 VIEW_PHRASES = ("from the front", "from the front left", "from the left", "from the back left", "from behind",
@@ -39,10 +40,6 @@ def view_facts(obj: dict, view: int) -> frozenset[str]:
     return frozenset(facts)
 
 
-def pick(options, rng: np.random.Generator):
-    return options[int(rng.integers(len(options)))]
-
-
 def part_phrase(role: str, count: int, color: str | None, counted: bool, rng: np.random.Generator) -> str:
     singular, plurals, _ = PARTS[role]
     word = pick(plurals if count > 1 else singular, rng)
@@ -52,7 +49,7 @@ def part_phrase(role: str, count: int, color: str | None, counted: bool, rng: np
         return f"{number} {color_word}{word}"
     if count > 1:
         return f"{color_word}{word}"
-    return f"{'an' if (color_word or word)[0] in 'aeiou' else 'a'} {color_word}{word}"
+    return f"{article(color_word or word)} {color_word}{word}"
 
 
 def caption(obj: dict, view: int, rng: np.random.Generator) -> tuple[str, frozenset[str]]:
@@ -84,8 +81,7 @@ def caption(obj: dict, view: int, rng: np.random.Generator) -> tuple[str, frozen
         if counted:
             facts.add(f"count:{role}:{count}")
     noun_phrase = " ".join(words)
-    article = "an" if noun_phrase[0] in "aeiou" else "a"
-    text = " ".join(filter(None, [pick(PREFIXES, rng), article, noun_phrase]))
+    text = " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
     if withs:
         text += " with " + " and ".join(withs)
     if rng.random() < VIEW_RATE:
