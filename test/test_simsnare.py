@@ -129,6 +129,23 @@ def test_rerun_resumes_and_reproduces_the_records(dataset):
         generate(out, TINY, seed=4, image_size=96)
 
 
+def test_more_train_expressions_leave_val_and_test_as_they_were(dataset):
+    out, _ = dataset
+    planned, facts = plan_objects(TINY, 3), facts_of(out)
+    usual, more = write_expressions(planned, facts, 3), write_expressions(planned, facts, 3, train_per_type=6)
+    for fold in ("val", "test"):
+        assert [r for r, _ in more[fold]] == [r for r, _ in usual[fold]]
+    per_object = {}
+    for record, _ in more["train"]:
+        key = (record.objects[record.ans], record.visual)
+        per_object[key] = per_object.get(key, 0) + 1
+    assert max(per_object.values()) == 6 and np.mean(list(per_object.values())) > 4
+    assert len(more["train"]) > 1.5 * len(usual["train"])
+    for record, expression in more["train"]:
+        referent, distractor = record.objects[record.ans], record.objects[1 - record.ans]
+        assert discriminative(expression.claims, facts[referent], facts[distractor])
+
+
 def test_load_object_spawns_the_dataset_object(dataset):
     out, _ = dataset
     object_id, entry = next(iter(objects_index(out).items()))

@@ -33,9 +33,14 @@ PROGRESS_FILE = "rendered.jsonl"
 class Preset:
     objects: int
     categories_per_family: int | None = None
+    # SNARE has about six expressions per object. The default preset has 2.5x fewer train objects than
+    # SNARE's 6,153, so its train objects get more, for a train fold of SNARE's size (39,104 expressions):
+    # how well MATCH transfers to unseen categories grows with the train fold's size.
+    train_expressions_per_type: int = EXPRESSIONS_PER_TYPE
 
 
-PRESETS = {"tiny": Preset(24, categories_per_family=2), "medium": Preset(850), "default": Preset(3500)}
+PRESETS = {"tiny": Preset(24, categories_per_family=2), "medium": Preset(850),
+           "default": Preset(3500, train_expressions_per_type=8)}
 
 
 @dataclass(frozen=True)
@@ -121,9 +126,10 @@ def object_facts(model: ObjectModel, visible: dict[str, list[int]], countable: d
     return {**model.attributes, "category": model.category, "visible": visible, "countable": countable}
 
 
-def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed: int
-                      ) -> dict[str, list[tuple[Record, Expression]]]:
-    """Three visual and three blindfolded expressions per object against a distractor of its fold."""
+def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed: int,
+                      train_per_type: int = EXPRESSIONS_PER_TYPE) -> dict[str, list[tuple[Record, Expression]]]:
+    """Three visual and three blindfolded expressions per object (train_per_type each for train objects)
+    against distractors of its fold."""
     by_fold: dict[str, list[tuple[Record, Expression]]] = {f: [] for f in FOLDS}
     category_members: dict[str, list[str]] = {}
     for o in planned:
@@ -132,19 +138,20 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
                         for c in category_members}
     for obj in tqdm(planned, desc="writing expressions", unit="object"):
         rng = object_rng(seed, obj, "expressions")
+        wanted = train_per_type if obj.fold == "train" else EXPRESSIONS_PER_TYPE
         same_category = [i for i in category_members[obj.category] if i != obj.object_id]
         for visual in (True, False):
             found: list[tuple[str, Expression]] = []
-            for _ in range(DISTRACTOR_TRIES):
+            for _ in range(DISTRACTOR_TRIES * wanted // EXPRESSIONS_PER_TYPE):
                 cross = rng.random() < CROSS_CATEGORY_RATE or not same_category
                 pool = other_categories[obj.category] if cross else same_category
                 distractor = pool[int(rng.integers(len(pool)))]
                 known = {e.text for _, e in found}
                 for expression in describe(facts[obj.object_id], facts[distractor], visual, rng,
-                                           EXPRESSIONS_PER_TYPE - len(found)):
+                                           wanted - len(found)):
                     if expression.text not in known:
                         found.append((distractor, expression))
-                if len(found) >= EXPRESSIONS_PER_TYPE:
+                if len(found) >= wanted:
                     break
             for distractor, expression in found:
                 ans = int(rng.integers(2))
@@ -172,7 +179,7 @@ def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int
     models = {o.object_id: build_object(o.category, o.seed) for o in planned}
     visibility = {i: visible_views(m, np.asarray(rendered[i]["part_pixels"])) for i, m in models.items()}
     facts = {i: object_facts(m, *visibility[i]) for i, m in models.items()}
-    by_fold = write_expressions(planned, facts, seed)
+    by_fold = write_expressions(planned, facts, seed, preset.train_expressions_per_type)
     for fold, pairs in by_fold.items():
         save_records(out / f"{fold}.json", [r for r, _ in pairs])
     objects = {o.object_id: {"category": o.category, "fold": o.fold, "seed": o.seed,
