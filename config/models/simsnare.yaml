@@ -1,5 +1,6 @@
 # SimSNARE with the offline encoder pair (MiniLM + projection, small CNN), the shipped default model.
-# python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9 --ship models/checkpoints/default.pt
+# python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9 --jobs 2 --set train.epochs=8 \
+#     --ship models/checkpoints/default.pt
 name: SimSNARE, offline encoders (MiniLM + CNN)
 output: outputs/models/simsnare
 encoder: {kind: minilm-cnn, resolution: 64}
@@ -11,9 +12,9 @@ data:
   objects: data/simsnare_full/objects.json
   features_dir: data/features/simsnare-full-minilm-cnn
   cache_dir: data/cache
-# SimSNARE's train fold has ~2.7x fewer expressions than SNARE's, so at the authors' 5e-5 LaGOR's view
-# estimator (trained from scratch) would get a fraction of the paper's updates: it gets MATCH's rate. It
-# shares no weights with the referent scorer (as in the authors' code), so this changes no referent score.
+# Trained for fewer epochs than the paper's 50 (CPU time), LaGOR's view estimator (trained from scratch) would
+# get a fraction of the paper's updates at the authors' 5e-5: it gets MATCH's rate. It shares no weights with
+# the referent scorer (as in the authors' code), so this changes no referent score.
 train: {epochs: 50, batch_size: 64, lr_match: 0.001, lr_lagor: 0.00005, lr_view: 0.001, dropout: 0.1,
         label_smoothing: 0.1, view_loss_weight: 1.0, referent_loss_weight: 0.2}
 rows:
@@ -25,7 +26,9 @@ rows:
   - {name: MATCH all, head: match, views: all, pool: max}
   - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
 # Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
-# maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds; Bonferroni over all eight.
+# maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds, and MATCH against zero-shot on
+# all views as in the paper's table (added after the first two seeds of the 39k-train run were seen);
+# Bonferroni over all ten.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
@@ -33,6 +36,8 @@ comparisons:
   - {better: LaGOR two, worse: MATCH all, fold: test}
   - {better: MATCH one, worse: zero-shot one, fold: val}
   - {better: MATCH one, worse: zero-shot one, fold: test}
+  - {better: MATCH all, worse: zero-shot all, fold: val}
+  - {better: MATCH all, worse: zero-shot all, fold: test}
   - {better: MATCH all, worse: MATCH one, fold: val}
   - {better: MATCH all, worse: MATCH one, fold: test}
 ship:
