@@ -1,6 +1,7 @@
 """SimSNARE on the tiny preset: files in SNARE's format, folds, discriminative expressions, resuming."""
 
 import json
+from collections import Counter
 
 import cv2
 import numpy as np
@@ -135,10 +136,7 @@ def test_more_train_expressions_leave_val_and_test_as_they_were(dataset):
     usual, more = write_expressions(planned, facts, 3), write_expressions(planned, facts, 3, train_per_type=6)
     for fold in ("val", "test"):
         assert [r for r, _ in more[fold]] == [r for r, _ in usual[fold]]
-    per_object = {}
-    for record, _ in more["train"]:
-        key = (record.objects[record.ans], record.visual)
-        per_object[key] = per_object.get(key, 0) + 1
+    per_object = Counter((record.objects[record.ans], record.visual) for record, _ in more["train"])
     assert max(per_object.values()) == 6 and np.mean(list(per_object.values())) > 4
     assert len(more["train"]) > 1.5 * len(usual["train"])
     for record, expression in more["train"]:
