@@ -103,12 +103,23 @@ def _param_text(value) -> str:
     return repr(value)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The launcher's options. Node names are checked here, not with argparse's choices: before Python 3.12
+    argparse checks a nargs="*" positional's default list against its choices and rejects it."""
     parser = argparse.ArgumentParser(description="Start snare_ros's node processes (ros2 launch's stand-in).")
-    parser.add_argument("nodes", nargs="*", default=list(PIPELINE), choices=sorted(MODULES),
-                        help="executables to start (default: the whole pipeline)")
+    parser.add_argument("nodes", nargs="*", metavar="node",
+                        help=f"executables to start, of {', '.join(sorted(MODULES))} (default: {' '.join(PIPELINE)})")
     parser.add_argument("--log-dir", type=Path, help="write each node's output to <log-dir>/<node>.log")
     args = parser.parse_args(argv)
+    unknown = [name for name in args.nodes if name not in MODULES]
+    if unknown:
+        parser.error(f"unknown node {', '.join(unknown)} (choose from {', '.join(sorted(MODULES))})")
+    args.nodes = args.nodes or list(PIPELINE)
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     stop = {"now": False}
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.update(now=True))
