@@ -53,3 +53,17 @@ float32 perception_time
 float32 motion_time
 float32 model_time
 float32 total_time
+
+# Where the time went, seconds (benchmarks/pipeline.py): the arm's moves in simulated seconds; waiting for
+# the arm to take a goal (while it ends the previous answer's pre-grasp); per look, waiting for a frame
+# captured after the call, rendering it, transport (camera to segmenter to grounder) and segmentation;
+# the model's encoding (crops and text) and head; building the result before it is published.
+float32 motion_sim_time
+float32 arm_wait_time
+float32 frame_wait_time
+float32 render_time
+float32 transport_time
+float32 segmentation_time
+float32 encoding_time
+float32 head_time
+float32 publication_time
