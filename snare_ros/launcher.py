@@ -51,21 +51,27 @@ class ProcessGroup:
 
     log_dir: Path | None = None
     processes: list[NodeProcess] = field(default_factory=list)
+    prefix: tuple[str, ...] = ()  # e.g. ("ip", "netns", "exec", name): run the nodes in another network namespace
+    env: dict[str, str] = field(default_factory=dict)  # overrides node_env()
 
-    def start(self, executable: str, params: dict | None = None, use_config: bool = True) -> NodeProcess:
-        cmd = [sys.executable, "-m", f"snare_ros.{MODULES[executable]}", "--ros-args"]
+    def start(self, executable: str, params: dict | None = None, use_config: bool = True,
+              remaps: dict[str, str] | None = None) -> NodeProcess:
+        cmd = [*self.prefix, sys.executable, "-m", f"snare_ros.{MODULES[executable]}", "--ros-args"]
         config = config_dir() / f"{executable}.yaml"
         if use_config and config.exists():
             cmd += ["--params-file", str(config)]
         for key, value in (params or {}).items():
             cmd += ["-p", f"{key}:={_param_text(value)}"]
+        for source, target in (remaps or {}).items():
+            cmd += ["-r", f"{source}:={target}"]
         out = None
         log = None
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             log = self.log_dir / f"{executable}.log"
             out = log.open("w")
-        proc = subprocess.Popen(cmd, env=node_env(), stdout=out, stderr=subprocess.STDOUT if out else None)
+        proc = subprocess.Popen(cmd, env={**node_env(), **self.env}, stdout=out,
+                                stderr=subprocess.STDOUT if out else None)
         node = NodeProcess(executable, proc, log)
         self.processes.append(node)
         return node

@@ -1,0 +1,49 @@
+"""The pipeline split over two hosts: sim and segmenter on the robot's computer, the grounder on a
+workstation, discovering each other over the network. Used by the two-host test and benchmark with
+two network namespaces (snare_ros.netns) standing in for the two machines; README "Two hosts" is the
+recipe for real ones.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from snare_ros.launcher import ProcessGroup, node_env
+from snare_ros.netns import VethLink
+
+ROBOT_NODES = ("sim", "segmenter")
+WORKSTATION_NODES = ("grounder",)
+# Discovery beyond localhost (the Jazzy default range): multicast to the hosts of the subnet.
+ACROSS_HOSTS = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+# The grounder takes raw colour frames only to draw its debug image; remapped away, they stay on the robot.
+ROBOT_FRAMES_STAY = {"/wrist_camera/color/image_raw": "/robot_only/wrist_camera/color/image_raw"}
+
+
+def start_robot(group: ProcessGroup, sim_params: dict) -> None:
+    group.start("sim", sim_params)
+    group.start("segmenter")
+
+
+def start_workstation(group: ProcessGroup, grounder_params: dict, remote: bool) -> None:
+    group.start("grounder", grounder_params, remaps=ROBOT_FRAMES_STAY if remote else None)
+
+
+def host_group(link: VethLink, host: str, log_dir: Path | None) -> ProcessGroup:
+    """Node processes run on one side of the link, discovering across it."""
+    return ProcessGroup(log_dir, prefix=link.prefix(host), env=dict(ACROSS_HOSTS))
+
+
+def ask(link: VethLink, expressions: list[str], scene: str | None = None, timeout: float = 180.0) -> tuple[list, dict]:
+    """Run snare_ros.ask on the robot side: its answers (dicts) and its closing count of all answers."""
+    cmd = [*link.prefix("robot"), sys.executable, "-m", "snare_ros.ask", *expressions]
+    if scene:
+        cmd += ["--scene", scene]
+    done = subprocess.run(cmd, env={**node_env(), **ACROSS_HOSTS}, capture_output=True, text=True,
+                          timeout=timeout * (len(expressions) + 1))
+    if done.returncode != 0:
+        raise RuntimeError(f"snare_ros.ask exited {done.returncode}: {done.stderr[-3000:]}")
+    lines = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    return lines[:-1], lines[-1]

@@ -1,0 +1,58 @@
+"""The pipeline over a network link: sim and segmenter in one network namespace, the grounder in another,
+joined by a veth pair (root only; skipped elsewhere). The asking client runs on the robot side, so its
+expressions and every answer cross the link as well as the segmented views, the arm's action and the
+grounder's parameter queries."""
+
+import os
+
+import pytest
+
+from snare_ros.launcher import config_dir
+from snare_ros.netns import NamespaceError, VethLink, unavailable_reason
+from snare_ros.two_hosts import ask, host_group, start_robot, start_workstation
+
+REASON = unavailable_reason()
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"two hosts need network namespaces: {REASON}")
+
+TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
+EXPECTED = {"the red box": "red_box", "the blue can": "blue_can"}
+OK_OR_UNSURE = (0, 1)
+
+
+@pytest.fixture(scope="module")
+def two_hosts(tmp_path_factory):
+    link = VethLink(f"snare{os.getpid()}")
+    try:
+        link.create()
+    except NamespaceError as err:
+        pytest.skip(f"cannot make network namespaces here: {err}")
+    logs = tmp_path_factory.mktemp("logs")
+    try:
+        with host_group(link, "robot", logs / "robot") as robot, \
+                host_group(link, "workstation", logs / "workstation") as workstation:
+            start_robot(robot, {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0})
+            start_workstation(workstation, {"view_timeout": 30.0}, remote=True)
+            yield link, robot, workstation
+    finally:
+        link.close()
+    assert not any(os.path.exists(f"/var/run/netns/{ns}") for ns in link.namespaces.values())
+
+
+def check_answers(answers: list[dict], closing: dict, asked: list[str]) -> None:
+    """Each expression answered once, in order, by the right object."""
+    assert [a["expression"] for a in answers] == asked
+    assert closing["answers"] == len(asked) and len(set(closing["request_ids"])) == len(asked), closing
+    for answer in answers:
+        assert answer["status"] in OK_OR_UNSURE, answer["message"]
+        assert answer["chosen"] == EXPECTED[answer["expression"]], answer
+        assert answer["num_views"] == 2
+
+
+def test_the_grounder_on_the_other_host_answers_through_the_link(two_hosts):
+    link, robot, workstation = two_hosts
+    before = link.bytes_crossed()
+    asked = ["the red box", "the blue can"]
+    answers, closing = ask(link, asked, scene=TWO_BLOCKS)
+    check_answers(answers, closing, asked)
+    assert link.bytes_crossed() - before > 1_000_000  # the segmented views crossed (each is ~1 MB)
+    assert robot.poll_failed() is None and workstation.poll_failed() is None
