@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SegmentedView.msg"
   "msg/GroundingResult.msg"
   "action/MoveToVantage.action"
+  "action/Ground.action"
   DEPENDENCIES std_msgs sensor_msgs geometry_msgs builtin_interfaces action_msgs
 )
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import re
 import time
 import unicodedata
 from collections.abc import Callable
@@ -30,6 +31,8 @@ class Status(IntEnum):
     VANTAGE_UNREACHABLE = 5
     CAMERA_TIMEOUT = 6
     ERROR = 7
+    CANCELED = 8
+    SHUTDOWN = 9
 
 
 class RequestError(Exception):
@@ -57,6 +60,34 @@ def clean_expression(text: str, max_chars: int) -> str:
         raise ExpressionError("the expression is empty or has no letters or digits" if not cleaned
                               else f"the expression {cleaned[:40]!r} has no letters or digits")
     return cleaned
+
+
+def cut_note(text: str, max_chars: int) -> str | None:
+    """What the answer says when max_chars cut the cleaned expression (None when it was not cut)."""
+    length = len(" ".join(text.split()))
+    return f"the expression was cut to its first {max_chars} of {length} characters" if length > max_chars else None
+
+
+def known_words(text: str, tokenizer) -> list[str]:
+    """The words of text that the text encoder's tokenizer has as one vocabulary entry of two letters or more.
+
+    A word the tokenizer must spell in pieces, or cannot spell at all, is one the encoder never learnt as a word;
+    single characters are in its vocabulary as an alphabet, not as words ("42", a Chinese sentence have none).
+    """
+    unknown = {tokenizer.unk_token}
+    return [word for word in re.findall(r"\w+", text)
+            if sum(c.isalpha() for c in word) >= 2 and len(pieces := tokenizer.tokenize(word)) == 1
+            and pieces[0] not in unknown]
+
+
+def model_tokenizer(model):
+    """The tokenizer of the model's text encoder: CLIP's own, else the sentence encoder's (MiniLM)."""
+    tokenizer = getattr(model.encoder, "tokenizer", None)
+    if tokenizer is None:
+        from snare_ros.models.encoders import minilm
+
+        tokenizer = minilm().tokenizer
+    return tokenizer
 
 
 def predicted_views(estimated: np.ndarray, seen_azimuth_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -141,6 +172,15 @@ class SeenObject:
     box: tuple[int, int, int, int]
 
 
+# The stages a progress callback hears of (the words of snare_msgs/action/Ground's STAGE_* constants).
+MOVING, LOOKING, DECIDING = "moving", "looking", "deciding"
+Progress = Callable[[str, list[str]], None]
+
+
+def no_progress(_stage: str, _vantages: list[str]) -> None:
+    """The progress callback of a request nobody watches."""
+
+
 class Robot(Protocol):
     """What the selector needs of a robot: the ROS node and the in-process benchmark both provide it."""
 
@@ -202,24 +242,32 @@ class ReferentSelector:
     def __init__(self, model, config: SelectorConfig, seed: int = 0) -> None:
         self.model, self.config, self.rng = model, config, random.Random(seed)
         self.options = {n: config.azimuths.get(n, 0.0) for n in config.second_vantages}
+        self.tokenizer = model_tokenizer(model)
+        self.progress: Progress = no_progress
 
-    def answer(self, expression: str, robot: Robot) -> Answer:
-        """Exactly one Answer for every expression, whatever goes wrong."""
+    def answer(self, expression: str, robot: Robot, progress: Progress | None = None) -> Answer:
+        """Exactly one Answer for every expression, whatever goes wrong.
+
+        progress(stage, vantages so far) hears of each stage before it starts; a RequestError it raises (a
+        cancelled goal, a node shutting down) ends the request with that status.
+        """
         answer = Answer(expression=expression[:self.config.max_expression_chars])
+        self.progress = progress or no_progress
         try:
-            self._answer(answer, robot)
+            self._answer(answer, robot, expression)
         except RequestError as failure:
             answer.status, answer.message = failure.status, str(failure)
         except Exception as err:  # every request must get its answer
             answer.status, answer.message = Status.ERROR, f"internal error: {err!r}"
         return answer
 
-    def _answer(self, answer: Answer, robot: Robot) -> None:
+    def _answer(self, answer: Answer, robot: Robot, expression: str) -> None:
         try:
             answer.expression = clean_expression(answer.expression, self.config.max_expression_chars)
         except ExpressionError as err:
             raise RequestError(Status.BAD_EXPRESSION, str(err)) from err
-        notes: list[str] = []
+        notes = [note for note in [cut_note(expression, self.config.max_expression_chars)] if note]
+        words = known_words(answer.expression, self.tokenizer)
         if not self._move(robot, self.config.initial_vantage, answer):
             notes.append(f"could not go to {self.config.initial_vantage}: first look from where the camera is")
         seen = Observations()
@@ -231,6 +279,7 @@ class ReferentSelector:
             self._choose(answer, seen, np.ones(1), np.full((1, 1), -1))
             raise RequestError(Status.SINGLE_OBJECT,
                                f"only object {answer.candidate_ids[0]} is visible: nothing to choose between")
+        self.progress(DECIDING, answer.vantages)
         text = self._timed(answer, lambda: self.model.encode_text([answer.expression])[0])
         decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
         refused: list[str] = []
@@ -251,13 +300,18 @@ class ReferentSelector:
                     break
                 continue
             self._look(robot, answer, seen, choice.name)
+            self.progress(DECIDING, answer.vantages)
             decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
         self._choose(answer, seen, decision.probabilities, decision.estimated_views)
         if answer.status == Status.OK and decision.confidence < self.config.confidence_threshold:
             answer.status = Status.UNSURE
+        if not words:
+            answer.status = Status.UNSURE if answer.status == Status.OK else answer.status
+            notes.append("no word of the expression is one the model's text encoder knows")
         answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + notes)
 
     def _move(self, robot: Robot, vantage: str, answer: Answer) -> bool:
+        self.progress(MOVING, answer.vantages)
         tick = time.monotonic()
         try:
             return robot.move(vantage)
@@ -266,6 +320,7 @@ class ReferentSelector:
 
     def _look(self, robot: Robot, answer: Answer, seen: Observations, vantage: str) -> None:
         """Add a view's crops of the candidates (every object, on the first look) to seen."""
+        self.progress(LOOKING, answer.vantages)
         tick = time.monotonic()
         view = robot.look()
         answer.perception_time += time.monotonic() - tick

@@ -16,14 +16,22 @@ uint8 STATUS_VANTAGE_UNREACHABLE = 5
 uint8 STATUS_CAMERA_TIMEOUT = 6
 # Any other failure; see message.
 uint8 STATUS_ERROR = 7
+# The client cancelled the goal (snare_msgs/action/Ground) before it was answered.
+uint8 STATUS_CANCELED = 8
+# The grounder was stopped before it could answer: ask again when it is back.
+uint8 STATUS_SHUTDOWN = 9
 
 # Stamp of the moment the answer was published; frame_id is the world frame.
 std_msgs/Header header
 
-# Sequence number of the request this answers, counting expressions received from 0.
+# The request this answers: the grounder's start time (ms since the epoch) * 1,000,000 + the number of
+# requests (topic messages and action goals) it took before this one. Unique across restarts.
 uint64 request_id
 
-# The expression as received (truncated to the grounder's max_expression_chars).
+# The expression exactly as the grounder received it: a topic client matches its answers by it.
+string received_expression
+
+# The expression as grounded: control characters dropped, whitespace folded, cut to max_expression_chars.
 string expression
 
 # One of the STATUS_* codes above and a human-readable explanation.

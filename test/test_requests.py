@@ -1,0 +1,74 @@
+"""The grounder's request handling without ROS: ids, lost-message counting, view checks, what answers say."""
+
+import math
+
+import pytest
+
+from snare_ros.referent import cut_note, known_words, model_tokenizer
+from snare_ros.requests import REQUESTS_PER_MS, SequenceGaps, request_ids, view_problems
+
+
+def test_request_ids_count_up_and_a_restart_starts_above_every_earlier_id():
+    first = request_ids(1_765_000_000_123_456_789)
+    ids = [next(first) for _ in range(5)]
+    assert ids == list(range(ids[0], ids[0] + 5)) and ids[0] == 1_765_000_000_123 * REQUESTS_PER_MS
+    restarted = request_ids(1_765_000_000_124_000_000)  # one millisecond later
+    assert next(restarted) > ids[-1] and next(restarted) < 2**64
+
+
+def test_sequence_gaps_count_what_one_publisher_lost():
+    gaps = SequenceGaps()
+    assert [gaps.missed(n) for n in (1, 2, 3, 10, 11, 30)] == [0, 0, 0, 6, 0, 18]
+    assert gaps.missed(None) == 0
+
+
+def test_sequence_gaps_follow_several_publishers_and_late_joiners():
+    gaps = SequenceGaps()
+    interleaved = [1, 1, 2, 2, 3, 1, 4, 3, 2]  # three publishers, no loss
+    assert sum(gaps.missed(n) for n in interleaved) == 0
+    late = SequenceGaps()
+    assert late.missed(57) == 0 and late.missed(58) == 0  # a publisher older than this subscriber
+    assert late.missed(60) == 1
+
+
+def test_sequence_gaps_keep_a_bounded_number_of_runs():
+    gaps = SequenceGaps(max_runs=4)
+    for _ in range(10):
+        gaps.missed(1)
+    assert len(gaps.runs) == 4
+
+
+@pytest.mark.parametrize("ids,centroids,problem", [
+    ([1, 2], [(0, 0, 0), (1, 1, 1)], None),
+    ([0, 2], [(0, 0, 0), (1, 1, 1)], "id 0"),
+    ([3, 3], [(0, 0, 0), (1, 1, 1)], "[3] appear more than once"),
+    ([1, 2], [(0, math.nan, 0), (1, 1, math.inf)], "[1, 2] have a centroid that is not finite"),
+])
+def test_views_with_unusable_objects_are_refused(ids, centroids, problem):
+    problems = view_problems(ids, centroids)
+    assert (problems == []) if problem is None else any(problem in p for p in problems)
+
+
+def test_a_cut_is_said_only_when_there_was_one():
+    assert cut_note("the red box", 1000) is None
+    assert cut_note("mug " * 500, 1000) == "the expression was cut to its first 1000 of 1999 characters"
+
+
+@pytest.fixture(scope="module")
+def tokenizer():
+    from snare_ros.models import load_grounding_model
+
+    return model_tokenizer(load_grounding_model())
+
+
+@pytest.mark.parametrize("text,words", [
+    ("the red box", ["the", "red", "box"]),
+    ("the 🍺 mug", ["the", "mug"]),
+    ("42", []),
+    ("42 17 3.5", []),
+    ("红色的盒子", []),
+    ("красная коробка", []),
+    ("xqzv bnrt", []),
+])
+def test_known_words_are_whole_words_of_the_encoders_vocabulary(tokenizer, text, words):
+    assert known_words(text, tokenizer) == words
