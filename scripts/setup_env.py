@@ -50,9 +50,19 @@ def create_venv() -> None:
     if sys.version_info[:2] not in ((3, 10), (3, 11), (3, 12)):
         sys.exit(f"snare_ros needs Python 3.10-3.12, this is {sys.version.split()[0]}")
     if PYTHON.exists():
+        made_with = venv_python_version()
+        if made_with != "{}.{}".format(*sys.version_info):
+            sys.exit(f"{VENV} was made with Python {made_with}, not this {sys.version.split()[0]}: "
+                     f"remove it to set up with this Python, or choose {made_with} (PYTHON=python{made_with})")
         return
     run(sys.executable, "-m", "venv", VENV)
     run(PYTHON, "-m", "pip", "install", "-q", "--upgrade", "pip")
+
+
+def venv_python_version() -> str:
+    """major.minor of the Python .venv was made with, from its pyvenv.cfg."""
+    cfg = (VENV / "pyvenv.cfg").read_text()
+    return re.search(r"^version(?:_info)?\s*=\s*(\d+\.\d+)", cfg, re.MULTILINE).group(1)
 
 
 def install_requirements() -> None:
