@@ -22,6 +22,7 @@ from snare_msgs.action import MoveToVantage
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import Probe
+from snare_ros.ros_io import stamp_seconds
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.scene import Scene
 from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
@@ -41,17 +42,17 @@ def raw_render_rate(width: int, height: int, seconds: float) -> float:
     return frames / (time.monotonic() - start)
 
 
-def published_rate_and_latency(width: int, height: int, seconds: float) -> tuple[float, list[float]]:
-    """Frames per second received in this process from the sim process, and publish-to-receive latencies."""
+def published_rate_and_latency(width: int, height: int, seconds: float) -> tuple[float, list[float], list[float]]:
+    """Frames per second received in this process from the sim process, publish-to-receive latencies (ms)
+    and how long each frame took the camera node to render and publish (capture stamp to publish, s)."""
     with ProcessGroup() as group:
         group.start("sim", {"scene_file": str(SCENE), "rate_hz": 120.0, "width": width, "height": height})
         probe = Probe("bench_camera")
-        arrivals: list[tuple[float, float]] = []
-        clock = probe.node.get_clock()
+        arrivals: list[tuple[float, float, float]] = []  # received, published, captured
 
-        def on_image(msg: Image) -> None:
-            now = clock.now().nanoseconds * 1e-9
-            arrivals.append((now, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
+        def on_image(msg: Image, info: dict) -> None:
+            arrivals.append((info["received_timestamp"] * 1e-9, info["source_timestamp"] * 1e-9,
+                             stamp_seconds(msg.header.stamp)))
 
         probe.node.create_subscription(Image, "/wrist_camera/color/image_raw", on_image, qos.SENSOR)
         probe.spin_until(lambda: len(arrivals) >= 3, 60, "the first frames")
@@ -60,7 +61,8 @@ def published_rate_and_latency(width: int, height: int, seconds: float) -> tuple
         probe.spin_until(lambda: time.monotonic() - start > seconds, seconds + 5, "the measurement window")
         probe.close()
     rate = (len(arrivals) - 1) / (arrivals[-1][0] - arrivals[0][0])
-    return rate, [(recv - sent) * 1000 for recv, sent in arrivals]
+    return (rate, [(recv - sent) * 1000 for recv, sent, _ in arrivals],
+            [sent - captured for _, sent, captured in arrivals])
 
 
 def vantage_moves(count: int) -> dict:
@@ -106,10 +108,14 @@ def main() -> None:
     figures: dict = {}
     for width, height in ((640, 480), (320, 240)):
         before = raw_render_rate(width, height, args.seconds / 2)
-        published, latencies = published_rate_and_latency(width, height, args.seconds)
+        published, latencies, renders = published_rate_and_latency(width, height, args.seconds)
         raw = (before + raw_render_rate(width, height, args.seconds / 2)) / 2  # brackets the noisy machine
         key = f"{width}x{height}"
+        # The camera's duty cycle: frames per second times its own render time, in the sim process at the
+        # same moment; 1.0 is rendering back to back. The ratio to this process's raw rate is noisier.
         figures[key] = {"raw_render_hz": raw, "published_hz": published, "rate_ratio": published / raw,
+                        "node_render_hz": 1.0 / float(np.mean(renders)),
+                        "rate_ratio_same_process": published * float(np.mean(renders)),
                         "latency_ms_p50": float(np.percentile(latencies, 50)),
                         "latency_ms_p95": float(np.percentile(latencies, 95))}
         print(key, figures[key], flush=True)

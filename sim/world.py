@@ -203,11 +203,15 @@ class SimWorld:
 
     def move_camera(self, camera_goal: Pose) -> MoveResult:
         """Plan and execute a move synchronously (library use; the arm node steps on the clock instead)."""
+        return self.settle_result(camera_goal, self.run_motion(self.plan_camera_move(camera_goal)))
+
+    def run_motion(self, waypoints: list[np.ndarray]) -> float:
+        """Execute planned waypoints synchronously; the simulated seconds they took."""
         start = self.sim_time
-        self.start_motion(self.plan_camera_move(camera_goal))
+        self.start_motion(waypoints)
         while self.moving:
             self.step(PHYSICS_HZ // 10)
-        return self.settle_result(camera_goal, self.sim_time - start)
+        return self.sim_time - start
 
     def settle_result(self, camera_goal: Pose, sim_seconds: float) -> MoveResult:
         reached = self.camera_pose()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -43,18 +44,34 @@ class ArmNode(Node):
             self.world.move_camera(world.vantage_pose(initial))
         except (KeyError, UnreachableError) as err:
             raise ParameterError(f"initial_vantage {initial!r}: {err.args[0]}") from err
-        motion_group = MutuallyExclusiveCallbackGroup()
+        # One motion at a time; a vantage goal stops a pre-grasp in progress rather than wait for it to end:
+        # the answer it shows is already published, and the next request needs the camera on the arm.
+        self.motion_lock = threading.Lock()
+        self.preempt = threading.Event()
+        self.goals = 0  # vantage goals received, so that a pre-grasp planned before one is dropped
         self.action = ActionServer(self, MoveToVantage, "/arm/move_to_vantage", execute_callback=self.execute,
                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
-                                   cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=motion_group)
+                                   cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+                                   callback_group=MutuallyExclusiveCallbackGroup())
         self.create_subscription(GroundingResult, "/snare/referent", self.on_referent, qos.RESULTS,
-                                 callback_group=motion_group)
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         self.joint_pub = self.create_publisher(JointState, "/joint_states", qos.SENSOR)
         self.hand_pub = self.create_publisher(PoseStamped, "/arm/hand_pose", qos.SENSOR)
         self.create_timer(0.1, self.publish_state)
         self.get_logger().info(f"at vantage {initial!r}; vantages: {', '.join(world.config.vantages)}")
 
     def execute(self, goal_handle) -> MoveToVantage.Result:
+        received = time.monotonic()
+        self.goals += 1
+        self.preempt.set()
+        with self.motion_lock:
+            self.preempt.clear()
+            waited = time.monotonic() - received
+            result = self.move_to_goal(goal_handle)
+        result.wait_seconds = waited
+        return result
+
+    def move_to_goal(self, goal_handle) -> MoveToVantage.Result:
         goal = goal_handle.request
         result = MoveToVantage.Result()
         try:
@@ -66,7 +83,9 @@ class ArmNode(Node):
             self.get_logger().warning(result.message)
             goal_handle.abort()
             return result
+        begun = self.world.sim_time
         outcome = self.follow(waypoints, self.world.camera_pose, target, goal_handle)
+        result.motion_seconds = self.world.sim_time - begun
         result.camera_pose = pose_to_msg(self.world.camera_pose())
         result.position_error, result.orientation_error = self.world.camera_pose().distance_to(target)
         tol = self.world.config.tolerance
@@ -90,7 +109,7 @@ class ArmNode(Node):
         start_distance = max(current_pose().distance_to(target)[0], 1e-6)
         deadline = time.monotonic() + self.timeout
         while self.world.moving:
-            if goal_handle is not None and goal_handle.is_cancel_requested:
+            if (goal_handle is not None and goal_handle.is_cancel_requested) or self.preempt.is_set():
                 self.world.stop_motion()
                 return "canceled"
             if time.monotonic() > deadline:
@@ -110,11 +129,15 @@ class ArmNode(Node):
             return
         p = msg.chosen_position
         goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.pregrasp_height)
-        try:
-            outcome = self.follow(self.world.plan_hand_move(goal), self.world.hand_pose, goal)
+        goals = self.goals
+        try:  # planned outside the motion lock: a vantage goal arriving meanwhile does not wait for it
+            waypoints = self.world.plan_hand_move(goal)
         except UnreachableError as err:
             self.get_logger().warning(f"no pre-grasp above object {msg.chosen_id}: {err}")
             return
+        with self.motion_lock:
+            outcome = ("skipped for a vantage goal" if self.preempt.is_set() or self.goals != goals
+                       else self.follow(waypoints, self.world.hand_pose, goal))
         self.get_logger().info(f"pre-grasp above object {msg.chosen_id}: {outcome}")
 
     def publish_state(self) -> None:

@@ -62,9 +62,9 @@ class CameraNode(Node):
         return SetParametersResult(successful=True)
 
     def publish_frame(self) -> None:
+        # Stamped with the moment the world is captured, as a camera stamps the exposure, not the readout.
+        header = Header(frame_id=OPTICAL_FRAME, stamp=self.get_clock().now().to_msg())
         frame = self.world.capture(self.spec)
-        header = Header(frame_id=OPTICAL_FRAME)
-        header.stamp = self.get_clock().now().to_msg()
         pose = PoseStamped(header=Header(stamp=header.stamp, frame_id=WORLD_FRAME),
                            pose=pose_to_msg(frame.camera_pose))
         self.color_pub.publish(numpy_to_image(frame.rgb, "rgb8", header))

@@ -13,16 +13,13 @@ from snare_ros.perception import ObjectTracker, Segmenter
 from snare_ros.referent import SeenObject
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.world import SimWorld
+from snare_ros.timing import Timings
 
 
 @dataclass
-class RobotTimes:
-    """Wall seconds spent per kind of work, and metres the camera travelled."""
+class RobotTimes(Timings):
+    """Seconds per stage (motion_sim_s: what the moves would cost a real robot), and the camera's travel."""
 
-    rendering: float = 0.0
-    segmentation: float = 0.0
-    motion: float = 0.0
-    motion_sim_s: float = 0.0  # simulated seconds the arm took: what the moves would cost a real robot
     travel_m: float = 0.0
     moves: int = 0
     refused: list[str] = field(default_factory=list)

@@ -37,7 +37,8 @@ from snare_ros.referent import (
     Status,
     debug_image,
 )
-from snare_ros.ros_io import image_to_numpy, numpy_to_image, point
+from snare_ros.ros_io import image_to_numpy, numpy_to_image, point, stamp_seconds
+from snare_ros.timing import LookTimes, Timings
 
 SECOND_VANTAGES = ["left_high", "right_high", "left", "right", "far_left", "far_right"]
 
@@ -71,7 +72,7 @@ class GrounderNode(Node):
         self.model = self.load_model(checkpoint, head)
         self.selector: ReferentSelector | None = None
         group = ReentrantCallbackGroup()
-        self.views: deque[SegmentedView] = deque(maxlen=8)
+        self.views: deque[tuple[SegmentedView, float]] = deque(maxlen=8)  # with when each arrived
         self.colours: deque[Image] = deque(maxlen=8)
         self.seen = threading.Condition()
         self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.RESULTS, callback_group=group)
@@ -87,6 +88,7 @@ class GrounderNode(Node):
         self.requests: queue.Queue[tuple[int, str] | None] = queue.Queue()
         self.received = 0
         self.last_view: SegmentedView | None = None
+        self.timings = Timings()  # the current request's, besides the model's (in its Answer)
         self.worker = threading.Thread(target=self.serve, name="grounder-worker", daemon=True)
         self.worker.start()
         self.get_logger().info(f"ready: {head} head, {settings['num_views']} view(s), {policy} vantage")
@@ -123,9 +125,9 @@ class GrounderNode(Node):
         return model
 
     # Callbacks only hand over.
-    def on_view(self, msg: SegmentedView) -> None:
+    def on_view(self, msg: SegmentedView, info: dict) -> None:
         with self.seen:
-            self.views.append(msg)
+            self.views.append((msg, info["received_timestamp"] * 1e-9))
             self.seen.notify_all()
 
     def on_expression(self, msg: String) -> None:
@@ -141,7 +143,7 @@ class GrounderNode(Node):
         while (item := self.requests.get()) is not None:
             request_id, text = item
             start = time.monotonic()
-            self.last_view = None
+            self.last_view, self.timings = None, Timings()
             answer = self.get_selector().answer(text, self)
             if not self.context.ok():
                 return
@@ -168,23 +170,32 @@ class GrounderNode(Node):
     def move(self, vantage: str) -> bool:
         if not self.arm.wait_for_server(timeout_sec=self.view_timeout):
             raise RequestError(Status.ERROR, "the arm's /arm/move_to_vantage action server is not up")
+        sent = time.monotonic()
         handle = self.wait(self.arm.send_goal_async(MoveToVantage.Goal(vantage=vantage)), self.move_timeout, "the arm")
+        accepted = time.monotonic()
         outcome = self.wait(handle.get_result_async(), self.move_timeout, "the arm").result
+        self.timings.arm_wait += accepted - sent + outcome.wait_seconds
+        self.timings.motion += time.monotonic() - accepted - outcome.wait_seconds
+        self.timings.motion_sim_s += outcome.motion_seconds
         if not outcome.success:
             self.get_logger().warning(f"move to {vantage}: {outcome.message}")
         return outcome.success
 
     def look(self) -> list[SeenObject]:
-        view = self.next_view(self.get_clock().now())
+        called = self.get_clock().now()
+        view, delivered = self.next_view(called)
+        LookTimes(called.nanoseconds * 1e-9, stamp_seconds(view.header.stamp), stamp_seconds(view.frame_published),
+                  stamp_seconds(view.frame_received), stamp_seconds(view.segmented), delivered).add_to(self.timings)
         self.last_view = view
         return [SeenObject(o.id, image_to_numpy(o.crop), (o.centroid.x, o.centroid.y, o.centroid.z),
                            (o.box.x_offset, o.box.y_offset, o.box.width, o.box.height)) for o in view.objects]
 
-    def next_view(self, after: Time) -> SegmentedView:
+    def next_view(self, after: Time) -> tuple[SegmentedView, float]:
+        """The first view of a frame captured after `after`, and when it arrived."""
         deadline = time.monotonic() + self.view_timeout
         with self.seen:
             while True:
-                fresh = [v for v in self.views if Time.from_msg(v.header.stamp) > after]
+                fresh = [v for v in self.views if Time.from_msg(v[0].header.stamp) > after]
                 if fresh:
                     return fresh[0]
                 remaining = deadline - time.monotonic()
@@ -202,6 +213,8 @@ class GrounderNode(Node):
 
     # Results.
     def publish(self, request_id: int, answer: Answer, total: float) -> None:
+        decided = time.monotonic()
+        timings = self.timings.plus(answer.timings)
         result = GroundingResult(
             header=Header(frame_id="world", stamp=self.get_clock().now().to_msg()), request_id=request_id,
             expression=answer.expression, status=int(answer.status), message=answer.message,
@@ -209,7 +222,11 @@ class GrounderNode(Node):
             candidate_ids=answer.candidate_ids, probabilities=answer.probabilities,
             estimated_views=answer.estimated_views, num_views=len(answer.vantages),
             vantage_points=answer.vantages, perception_time=answer.perception_time,
-            motion_time=answer.motion_time, model_time=answer.model_time, total_time=total)
+            motion_time=answer.motion_time, model_time=answer.model_time, total_time=total,
+            motion_sim_time=timings.motion_sim_s, arm_wait_time=timings.arm_wait,
+            frame_wait_time=timings.frame_wait, render_time=timings.rendering, transport_time=timings.transport,
+            segmentation_time=timings.segmentation, encoding_time=timings.encoding, head_time=timings.head)
+        result.publication_time = time.monotonic() - decided
         self.result_pub.publish(result)
         status = answer.status.name.lower()
         self.get_logger().info(f"#{request_id} {answer.expression[:60]!r}: {status}: {answer.message}")

@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.timing import Timings
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
 POLICIES = ("fixed", "random", "next-best-view")
@@ -208,6 +209,7 @@ class Answer:
     perception_time: float = 0.0
     motion_time: float = 0.0
     model_time: float = 0.0
+    timings: Timings = field(default_factory=Timings)  # the model's share: encoding and head
 
 
 @dataclass
@@ -280,8 +282,8 @@ class ReferentSelector:
             raise RequestError(Status.SINGLE_OBJECT,
                                f"only object {answer.candidate_ids[0]} is visible: nothing to choose between")
         self.progress(DECIDING, answer.vantages)
-        text = self._timed(answer, lambda: self.model.encode_text([answer.expression])[0])
-        decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
+        text = self._timed(answer, "encoding", lambda: self.model.encode_text([answer.expression])[0])
+        decision = self._timed(answer, "head", lambda: self.model.decide(text, stack_views(features)))
         refused: list[str] = []
         while len(answer.vantages) < self.config.num_views:
             here = self.config.azimuths.get(answer.vantages[-1], 0.0)
@@ -301,7 +303,7 @@ class ReferentSelector:
                 continue
             self._look(robot, answer, seen, choice.name)
             self.progress(DECIDING, answer.vantages)
-            decision = self._timed(answer, lambda: self.model.decide(text, stack_views(features)))
+            decision = self._timed(answer, "head", lambda: self.model.decide(text, stack_views(features)))
         self._choose(answer, seen, decision.probabilities, decision.estimated_views)
         if answer.status == Status.OK and decision.confidence < self.config.confidence_threshold:
             answer.status = Status.UNSURE
@@ -326,7 +328,7 @@ class ReferentSelector:
         answer.perception_time += time.monotonic() - tick
         present = [o for o in view if not answer.vantages or o.id in seen.features]
         if present:
-            crops = self._timed(answer, lambda: self.model.encode_images([o.crop for o in present]))
+            crops = self._timed(answer, "encoding", lambda: self.model.encode_images([o.crop for o in present]))
             for obj, feature in zip(present, crops, strict=True):
                 seen.features.setdefault(obj.id, []).append(feature)
                 seen.positions[obj.id] = obj.position
@@ -340,12 +342,14 @@ class ReferentSelector:
         answer.probabilities = [float(p) for p in probabilities]
         answer.estimated_views = [int(v) for v in np.asarray(views).flatten()]
 
-    def _timed(self, answer: Answer, work):
+    def _timed(self, answer: Answer, stage: str, work):
         tick = time.monotonic()
         try:
             return work()
         finally:
-            answer.model_time += time.monotonic() - tick
+            elapsed = time.monotonic() - tick
+            answer.model_time += elapsed
+            setattr(answer.timings, stage, getattr(answer.timings, stage) + elapsed)
 
 
 def stack_views(features: dict[int, list[np.ndarray]]) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 from geometry_msgs.msg import Pose as PoseMsg
 from sensor_msgs.msg import CameraInfo, Image
@@ -82,3 +83,13 @@ def msg_to_pose(msg: PoseMsg) -> Pose:
 def point(xyz) -> Point:
     x, y, z = (float(v) for v in xyz)
     return Point(x=x, y=y, z=z)
+
+
+def stamp_seconds(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def to_stamp(t: float) -> Time:
+    """A builtin_interfaces/Time of t seconds since the epoch."""
+    ns = int(t * 1e9)
+    return Time(sec=ns // 10**9, nanosec=ns % 10**9)

@@ -7,6 +7,7 @@ behind) and segmented on a worker thread, so that subscriptions never wait for t
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3
@@ -20,7 +21,7 @@ from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.perception import Detection, ObjectTracker, Segmenter, SegmenterConfig
 from snare_ros.perception.instances import SplitConfig
 from snare_ros.perception.sync import DropOldestQueue, StampMatcher
-from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, numpy_to_image, point
+from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, numpy_to_image, point, to_stamp
 
 TOPICS = {
     "color": (Image, "/wrist_camera/color/image_raw"),
@@ -56,7 +57,8 @@ class SegmenterNode(Node):
         self.publisher = self.create_publisher(SegmentedView, OUTPUT_TOPIC, qos.RESULTS)
         for part in parts:
             msg_type, topic = TOPICS[part]
-            self.create_subscription(msg_type, topic, lambda msg, part=part: self.on_part(part, msg), qos.SENSOR)
+            self.create_subscription(msg_type, topic, lambda msg, info, part=part: self.on_part(part, msg, info),
+                                     qos.SENSOR)
         self.create_service(Trigger, "/segmenter/reset", self.handle_reset)
         self.running = True
         self.worker = threading.Thread(target=self.work, name="segmentation", daemon=True)
@@ -109,7 +111,7 @@ class SegmenterNode(Node):
         except ValueError as err:
             raise ParameterError(str(err)) from err
 
-    def on_part(self, part: str, msg) -> None:
+    def on_part(self, part: str, msg, info: dict) -> None:
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         with self.parts_lock:
             discarded = self.matcher.discarded
@@ -119,6 +121,8 @@ class SegmenterNode(Node):
                 self.report_once(f"frames discarded incomplete: nothing with their stamp on "
                                  f"{', '.join(TOPICS[p][1] for p in missing)}")
         if frame is not None:
+            # For the timing breakdown: when the camera had published all of the frame, when it was all here.
+            frame["times"] = (info["source_timestamp"] * 1e-9, time.time())
             self.frames.put(frame)
 
     def work(self) -> None:
@@ -152,8 +156,11 @@ class SegmenterNode(Node):
         with self.tracker_lock:
             ids = self.tracker.assign([d.anchor for d in result.detections])
         header = frame["color"].header
+        published, received = frame["times"]
         return SegmentedView(header=header, camera_pose=frame["pose"].pose,
-                             objects=[object_msg(i, d, header) for i, d in zip(ids, result.detections, strict=True)])
+                             objects=[object_msg(i, d, header) for i, d in zip(ids, result.detections, strict=True)],
+                             frame_published=to_stamp(published), frame_received=to_stamp(received),
+                             segmented=to_stamp(time.time()))
 
     def report_once(self, problem: str) -> None:
         """Warn about a problem the first time it happens: a bad stream would otherwise flood the log."""

@@ -22,7 +22,8 @@ from snare_ros.sim.scene import Scene
 from snare_ros.sim.world import PHYSICS_HZ, SimWorld
 
 CLOCK_HZ = 50.0
-MAX_CATCH_UP_STEPS = PHYSICS_HZ // 5
+# A render holds the GIL for a frame's time; the clock catches up after such stalls, not after longer ones.
+MAX_LAG_S = 0.5
 
 
 class SimNode(Node):
@@ -45,11 +46,14 @@ class SimNode(Node):
         self.create_timer(1.0 / CLOCK_HZ, self.tick, MutuallyExclusiveCallbackGroup())
 
     def tick(self) -> None:
+        """Step physics to where real_time_factor puts the simulated clock now."""
+        rate = PHYSICS_HZ * self.real_time_factor
         now = time.monotonic()
-        steps = min(MAX_CATCH_UP_STEPS, round((now - self.last_tick) * PHYSICS_HZ * self.real_time_factor))
+        self.last_tick = max(self.last_tick, now - MAX_LAG_S)
+        steps = int((now - self.last_tick) * rate)
         if steps > 0:
             self.world.step(steps)
-            self.last_tick = now
+            self.last_tick += steps / rate
 
     def load(self, scene_file: str) -> None:
         scene = Scene.load(scene_file) if scene_file else Scene()

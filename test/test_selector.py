@@ -65,3 +65,14 @@ def test_status_numbers_match_the_message_constants():
 
     for status in Status:
         assert getattr(GroundingResult, f"STATUS_{status.name}") == status.value
+
+
+def test_an_answer_says_where_its_time_went(robot, model):
+    """The in-process half of benchmarks/pipeline.py: robot stages in SimRobot, the model's in the Answer."""
+    robot.new_scene()
+    answer = ReferentSelector(model, SelectorConfig(azimuths=AZIMUTHS)).answer("the red box", robot)
+    assert answer.timings.encoding > 0 and answer.timings.head > 0
+    assert answer.timings.encoding + answer.timings.head == pytest.approx(answer.model_time)
+    times = robot.times
+    assert times.rendering > 0 and times.segmentation > 0 and times.motion_sim_s > 0
+    assert times.frame_wait == times.transport == times.arm_wait == 0.0

@@ -1,0 +1,55 @@
+"""Where one request's time goes, stage by stage: the same breakdown for the ROS pipeline and in-process."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+# Wall-clock stages, in the order a request meets them; motion_sim_s is the arm's motion in simulated seconds.
+STAGES = ("arm_wait", "motion", "frame_wait", "rendering", "transport", "segmentation", "encoding", "head",
+          "publication")
+
+
+@dataclass
+class Timings:
+    """Seconds spent per stage: arm_wait is waiting for the arm to take a goal (busy with the previous
+    answer's pre-grasp); frame_wait is waiting for a frame captured after a look began; transport is
+    camera to segmenter to grounder; publication is building the result."""
+
+    arm_wait: float = 0.0
+    motion: float = 0.0
+    motion_sim_s: float = 0.0
+    frame_wait: float = 0.0
+    rendering: float = 0.0
+    transport: float = 0.0
+    segmentation: float = 0.0
+    encoding: float = 0.0
+    head: float = 0.0
+    publication: float = 0.0
+
+    def plus(self, other: Timings) -> Timings:
+        return Timings(**{f.name: getattr(self, f.name) + getattr(other, f.name) for f in fields(Timings)})
+
+    @property
+    def compute(self) -> float:
+        """Rendering, segmentation and the model: the work a request needs besides moving the arm."""
+        return self.rendering + self.segmentation + self.encoding + self.head
+
+
+@dataclass(frozen=True)
+class LookTimes:
+    """System-clock seconds of one look's events, from the call to the grounder's receipt of the view."""
+
+    called: float
+    captured: float
+    published: float
+    received_all: float
+    segmented: float
+    delivered: float
+
+    def add_to(self, timings: Timings) -> None:
+        """Split the look into waiting for a fresh frame, rendering, transport and segmentation."""
+        timings.frame_wait += max(0.0, self.captured - self.called)
+        timings.rendering += max(0.0, self.published - self.captured)
+        timings.transport += max(0.0, self.received_all - self.published) + max(0.0, self.delivered - self.segmented)
+        timings.segmentation += max(0.0, self.segmented - self.received_all)
+

@@ -1,0 +1,57 @@
+"""The timing breakdown: splitting a look, adding stages, the selector's model share, the sim's clock."""
+
+import time
+
+import pytest
+
+from snare_ros.sim.world import PHYSICS_HZ, SimWorld
+from snare_ros.sim_node import MAX_LAG_S, SimNode
+from snare_ros.timing import STAGES, LookTimes, Timings
+
+
+def test_a_look_splits_into_wait_render_transport_and_segmentation():
+    timings = Timings(frame_wait=1.0)
+    LookTimes(called=10.0, captured=10.15, published=10.27, received_all=10.28, segmented=10.40,
+              delivered=10.41).add_to(timings)
+    assert timings.frame_wait == pytest.approx(1.15)
+    assert timings.rendering == pytest.approx(0.12)
+    assert timings.transport == pytest.approx(0.02)
+    assert timings.segmentation == pytest.approx(0.12)
+
+
+def test_a_frame_captured_before_the_call_costs_no_negative_wait():
+    timings = Timings()
+    LookTimes(10.0, 9.9, 10.1, 10.1, 10.2, 10.2).add_to(timings)
+    assert timings.frame_wait == 0.0 and timings.rendering == pytest.approx(0.2)
+
+
+def test_timings_add_stage_by_stage_and_compute_leaves_out_motion_and_waits():
+    total = Timings(motion=2.0, rendering=0.1, head=0.01).plus(Timings(motion_sim_s=1.5, rendering=0.2, encoding=0.3))
+    assert (total.motion, total.motion_sim_s, total.rendering) == (2.0, 1.5, pytest.approx(0.3))
+    assert total.compute == pytest.approx(0.61)
+    assert set(STAGES) < set(Timings.__dataclass_fields__)
+
+
+@pytest.fixture
+def sim_node(ros):
+    world = SimWorld()
+    node = SimNode(world)
+    yield node
+    node.destroy_node()
+    world.close()
+
+
+def test_the_sim_clock_catches_up_after_a_stall_at_its_real_time_factor(sim_node):
+    """A render holds the GIL for a frame's time; the simulated time it cost is stepped afterwards."""
+    sim_node.real_time_factor = 4.0
+    start = sim_node.world.sim_time
+    sim_node.last_tick = time.monotonic() - 0.2
+    sim_node.tick()
+    assert sim_node.world.sim_time - start == pytest.approx(0.8, abs=2 / PHYSICS_HZ)
+
+
+def test_the_sim_clock_does_not_catch_up_longer_stalls(sim_node):
+    start = sim_node.world.sim_time
+    sim_node.last_tick = time.monotonic() - 5.0
+    sim_node.tick()
+    assert sim_node.world.sim_time - start == pytest.approx(MAX_LAG_S * sim_node.real_time_factor, abs=0.05)
