@@ -3,6 +3,8 @@ sim:
   ros__parameters:
     real_time_factor: 1.0        # simulated seconds per wall second
     scene_file: ""               # JSON scene (see config/scenes/); empty: a clear table
+    # scene_dirs, the directories scene files may be read from, defaults to this package's config/scenes
+    # (an absolute path, so it is not spelled out here); a scene_file outside them is refused.
 camera:
   ros__parameters:
     rate_hz: 5.0                 # TinyRenderer on the CPU: ~130 ms per 640x480 frame

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import json
+import math
+from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import pybullet as p
 
 SHAPES = ("box", "cylinder", "sphere")
+MAX_SCENE_FILE_BYTES = 1_000_000
+
+
+class SceneError(ValueError):
+    """A scene the world refuses to load, with the reason; the table stays as it was."""
 
 
 @dataclass(frozen=True)
@@ -29,6 +37,13 @@ class SceneObject:
     dataset_id: str | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"object names must be non-empty strings, got {self.name!r}")
+        numbers = (self.x, self.y, self.yaw, *self.size, *self.color)
+        if len(self.size) != 3 or len(self.color) != 3 or not all(_is_finite_number(v) for v in numbers):
+            raise ValueError(f"object {self.name!r}: x, y, yaw, three sizes and three colour values must be "
+                             f"finite numbers, got x={self.x!r} y={self.y!r} yaw={self.yaw!r} size={self.size!r} "
+                             f"color={self.color!r}")
         if self.dataset_id is None and self.shape not in SHAPES:
             raise ValueError(f"object {self.name!r}: unknown shape {self.shape!r} (one of {SHAPES})")
         if self.dataset_id is None and min(self.size) <= 0:
@@ -40,12 +55,22 @@ class Scene:
     objects: tuple[SceneObject, ...] = field(default_factory=tuple)
     dataset_dir: str | None = None
 
+    def __post_init__(self) -> None:
+        repeated = sorted(name for name, count in Counter(o.name for o in self.objects).items() if count > 1)
+        if repeated:
+            raise ValueError(f"object names must be unique; repeated: {', '.join(repeated)}")
+
     def to_json(self) -> str:
         return json.dumps({"dataset_dir": self.dataset_dir, "objects": [asdict(o) for o in self.objects]})
 
     @staticmethod
     def from_json(text: str) -> Scene:
         raw = json.loads(text)
+        if not isinstance(raw, dict) or not isinstance(raw.get("objects", []), list) \
+                or not all(isinstance(o, dict) for o in raw.get("objects", [])):
+            raise ValueError("a scene is a JSON object with a list of objects, each a JSON object")
+        if not isinstance(raw.get("dataset_dir"), (str, type(None))):
+            raise ValueError(f"dataset_dir must be a path or null, got {raw['dataset_dir']!r}")
         objects = tuple(SceneObject(**{**o, "size": tuple(o.get("size", (0.05, 0.05, 0.1))),
                                        "color": tuple(o.get("color", (0.8, 0.2, 0.2)))})
                         for o in raw.get("objects", []))
@@ -57,6 +82,28 @@ class Scene:
             return Scene.from_json(Path(path).read_text())
         except (OSError, ValueError, TypeError) as err:
             raise ValueError(f"cannot read scene file {path}: {err}") from err
+
+
+def read_scene_file(path: str, scene_dirs: Sequence[str]) -> Scene:
+    """The scene in path, which must be a file inside one of scene_dirs once symlinks are followed.
+
+    Whoever can set the sim's scene_file parameter names the path, so nothing outside the configured
+    directories is opened, and nothing but a regular file of reasonable size (a FIFO would block the sim).
+    """
+    real = Path(path).resolve()
+    allowed = [Path(d).resolve() for d in scene_dirs]
+    if not any(real.is_relative_to(d) for d in allowed):
+        raise SceneError(f"scene file {path} is outside the scene directories "
+                         f"({', '.join(map(str, allowed)) or 'none'}; see the sim's scene_dirs parameter)")
+    if not real.is_file():
+        raise SceneError(f"scene file {path} does not exist or is not a regular file")
+    if real.stat().st_size > MAX_SCENE_FILE_BYTES:
+        raise SceneError(f"scene file {path} is larger than {MAX_SCENE_FILE_BYTES} bytes")
+    return Scene.load(real)
+
+
+def _is_finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def spawn_primitive(client: int, obj: SceneObject) -> int:

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
+from itertools import combinations
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -11,13 +16,18 @@ import pybullet as p
 from .camera import CameraSpec, Frame, render
 from .geometry import Pose, look_at, spherical_eye
 from .panda import HAND_LINK, IkTolerance, Panda, UnreachableError
-from .scene import Scene, SceneObject, spawn_primitive
+from .scene import Scene, SceneError, SceneObject, spawn_primitive
 
 PHYSICS_HZ = 240
 TABLE_SIZE = (0.8, 1.2, 0.05)
 TABLE_CENTRE = (0.55, 0.0)  # the Panda stands on its own pedestal behind the table edge
 TABLE_RGBA = (0.62, 0.52, 0.42, 1.0)  # SimSNARE's renders stand on the same colour
 GRASP_OFFSET = 0.105  # panda_hand to the fingertips' grasp point, along the hand's z axis
+# Objects interpenetrating deeper than this are refused: the solver would push them apart at the first step.
+OVERLAP_TOLERANCE_M = 0.002
+# Objects closer than this are loaded with a warning: they may look like one object to the segmenter.
+NEAR_GAP_M = 0.01
+MAX_VANTAGE_DISTANCE_M = 2.0
 
 
 @dataclass(frozen=True)
@@ -27,6 +37,19 @@ class Vantage:
     azimuth_deg: float
     elevation_deg: float
     distance: float
+
+    @staticmethod
+    def parse(values) -> Vantage:
+        """A vantage from [azimuth, elevation, distance]; ValueError saying what is wrong."""
+        if len(values) != 3 or not all(isinstance(v, float) and math.isfinite(v) for v in values):
+            raise ValueError(f"needs [azimuth_deg, elevation_deg, distance_m], three finite numbers, "
+                             f"got {list(values)}")
+        azimuth, elevation, distance = values
+        if not -90.0 <= elevation <= 90.0:
+            raise ValueError(f"elevation {elevation} is outside [-90, 90] degrees")
+        if not 0.0 < distance <= MAX_VANTAGE_DISTANCE_M:
+            raise ValueError(f"distance {distance} is outside (0, {MAX_VANTAGE_DISTANCE_M}] metres")
+        return Vantage(azimuth, elevation, distance)
 
 
 DEFAULT_VANTAGES = {
@@ -60,6 +83,15 @@ class MoveResult:
     sim_seconds: float
 
 
+@dataclass(frozen=True)
+class LoadedScene:
+    bodies: dict[str, int]  # object name -> pybullet body id
+    warnings: list[str]  # placements that load but may not be what was meant
+
+
+Spawner = Callable[[int], int]  # spawns one object into a pybullet client, returns its body id
+
+
 class SimWorld:
     """One pybullet DIRECT world. Methods are thread-safe: the ROS nodes call them from executor threads."""
 
@@ -69,7 +101,7 @@ class SimWorld:
         self.client = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
         p.setTimeStep(1.0 / PHYSICS_HZ, physicsClientId=self.client)
-        self.table = self._make_table()
+        self.table = make_table(self.client)
         self.panda = Panda(self.client)
         self.sim_time = 0.0
         self.objects: dict[str, int] = {}
@@ -81,35 +113,17 @@ class SimWorld:
             if p.isConnected(self.client):
                 p.disconnect(self.client)
 
-    def _make_table(self) -> int:
-        half = [s / 2 for s in TABLE_SIZE]
-        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA,
-                                  physicsClientId=self.client)
-        return p.createMultiBody(0, col, vis, [*TABLE_CENTRE, -half[2]], physicsClientId=self.client)
-
     # Scenes
-    def load_scene(self, scene: Scene, settle_seconds: float = 0.5) -> dict[str, int]:
-        """Replace the objects with scene's; returns object name -> pybullet body id."""
+    def load_scene(self, scene: Scene, settle_seconds: float = 0.5) -> LoadedScene:
+        """Replace the objects with scene's; a SceneError, raised before anything changes, refuses it."""
+        spawners, warnings = check_scene(scene)
         with self.lock:
             self.clear_scene()
-            for obj in scene.objects:
-                body = (self._spawn_dataset_object(scene.dataset_dir, obj) if obj.dataset_id
-                        else spawn_primitive(self.client, obj))
-                self.objects[obj.name] = body
+            for obj, spawn in zip(scene.objects, spawners, strict=True):
+                self.objects[obj.name] = spawn(self.client)
             self.scene = scene
             self.step(int(settle_seconds * PHYSICS_HZ))
-            return dict(self.objects)
-
-    def _spawn_dataset_object(self, dataset_dir: str | None, obj: SceneObject) -> int:
-        """A SimSNARE object, rebuilt from the dataset's objects.json."""
-        from snare_ros.dataset.simsnare import load_object
-
-        from .objects import spawn_object
-
-        if dataset_dir is None:
-            raise ValueError(f"object {obj.name!r} names dataset_id {obj.dataset_id!r}, the scene no dataset_dir")
-        return spawn_object(self.client, load_object(dataset_dir, obj.dataset_id), (obj.x, obj.y), obj.yaw)
+            return LoadedScene(dict(self.objects), warnings)
 
     def clear_scene(self) -> None:
         with self.lock:
@@ -219,4 +233,84 @@ class SimWorld:
         return MoveResult(reached, pos_err, orn_err, sim_seconds)
 
 
-__all__ = ["SimWorld", "WorldConfig", "Vantage", "MoveResult", "UnreachableError", "SceneObject", "Scene"]
+def make_table(client: int) -> int:
+    half = [s / 2 for s in TABLE_SIZE]
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA, physicsClientId=client)
+    return p.createMultiBody(0, col, vis, [*TABLE_CENTRE, -half[2]], physicsClientId=client)
+
+
+def check_scene(scene: Scene) -> tuple[list[Spawner], list[str]]:
+    """Everything that can go wrong with a scene, found before the table changes: each object's spawner
+    and warnings about placements that may not be what was meant; SceneError with every problem found.
+
+    Dataset objects are rebuilt here, and all objects are placed on a table in a scratch world with the
+    collision shapes the physics will use, to find objects off the table or inside each other.
+    """
+    spawners = [_spawner(scene.dataset_dir, obj) for obj in scene.objects]
+    client = p.connect(p.DIRECT)
+    try:
+        make_table(client)
+        bodies = {obj.name: spawn(client) for obj, spawn in zip(scene.objects, spawners, strict=True)}
+        errors, warnings = _placement_problems(client, scene, bodies)
+    except p.error as err:
+        raise SceneError(f"pybullet cannot build the scene: {err}") from err
+    finally:
+        p.disconnect(client)
+    if errors:
+        raise SceneError("; ".join(errors))
+    return spawners, warnings
+
+
+def _spawner(dataset_dir: str | None, obj: SceneObject) -> Spawner:
+    """A primitive, or a SimSNARE object rebuilt from the dataset's objects.json (rebuilt here, once)."""
+    if not obj.dataset_id:
+        return partial(spawn_primitive, obj=obj)
+    from snare_ros.dataset.simsnare import load_object
+
+    from .objects import spawn_object
+
+    if dataset_dir is None:
+        raise SceneError(f"object {obj.name!r} names dataset_id {obj.dataset_id!r}, the scene no dataset_dir")
+    if not (Path(dataset_dir) / "objects.json").is_file():
+        raise SceneError(f"dataset_dir {dataset_dir} has no objects.json (object {obj.name!r})")
+    try:
+        model = load_object(dataset_dir, obj.dataset_id)
+    except (OSError, KeyError, ValueError) as err:
+        raise SceneError(f"object {obj.name!r}: {err.args[0] if err.args else err}") from err
+    return lambda client: spawn_object(client, model, (obj.x, obj.y), obj.yaw)
+
+
+def _placement_problems(client: int, scene: Scene, bodies: dict[str, int]) -> tuple[list[str], list[str]]:
+    """Refusals (off the table, inside another object) and warnings (overhanging, nearly touching)."""
+    errors, warnings = [], []
+    low = np.array(TABLE_CENTRE) - np.array(TABLE_SIZE[:2]) / 2
+    high = np.array(TABLE_CENTRE) + np.array(TABLE_SIZE[:2]) / 2
+    table = f"the table spans x {low[0]:.2f}..{high[0]:.2f} m, y {low[1]:.2f}..{high[1]:.2f} m"
+    for obj in scene.objects:
+        aabb_low, aabb_high = _aabb(client, bodies[obj.name])
+        if not (np.all(low <= (obj.x, obj.y)) and np.all((obj.x, obj.y) <= high)):
+            errors.append(f"object {obj.name!r} at ({obj.x:.2f}, {obj.y:.2f}) is off the table ({table})")
+        elif np.any(aabb_low[:2] < low) or np.any(aabb_high[:2] > high):
+            warnings.append(f"object {obj.name!r} overhangs the table edge ({table}); it stays up only if "
+                            "its centre of mass is over the table")
+    for a, b in combinations(scene.objects, 2):
+        points = p.getClosestPoints(bodies[a.name], bodies[b.name], NEAR_GAP_M, physicsClientId=client)
+        gap = min((point[8] for point in points), default=math.inf)
+        if gap < -OVERLAP_TOLERANCE_M:
+            errors.append(f"objects {a.name!r} and {b.name!r} overlap by {-gap * 100:.1f} cm")
+        elif gap < NEAR_GAP_M:
+            warnings.append(f"objects {a.name!r} and {b.name!r} are {max(gap, 0.0) * 100:.1f} cm apart; "
+                            "the segmenter may see them as one object")
+    return errors, warnings
+
+
+def _aabb(client: int, body: int) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned box of a body and all its links."""
+    boxes = [p.getAABB(body, link, physicsClientId=client)
+             for link in range(-1, p.getNumJoints(body, physicsClientId=client))]
+    return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+
+__all__ = ["SimWorld", "WorldConfig", "Vantage", "MoveResult", "LoadedScene", "UnreachableError", "SceneObject",
+           "Scene", "SceneError"]

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
@@ -19,7 +20,7 @@ from snare_ros import qos
 from snare_ros.node_runner import ParameterError, declare
 from snare_ros.ros_io import msg_to_pose, pose_to_msg
 from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
-from snare_ros.sim.world import SimWorld
+from snare_ros.sim.world import SimWorld, Vantage
 
 FEEDBACK_PERIOD = 0.05
 CHOSEN = (GroundingResult.STATUS_OK, GroundingResult.STATUS_UNSURE, GroundingResult.STATUS_VANTAGE_UNREACHABLE)
@@ -31,15 +32,20 @@ class ArmNode(Node):
     def __init__(self, world: SimWorld) -> None:
         super().__init__("arm")
         self.world = world
-        initial = declare(self, "initial_vantage", "initial", "Vantage point the arm starts at")
+        initial = declare(self, "initial_vantage", "initial", "Vantage point the arm starts at", read_only=True)
         declare(self, "pregrasp", True, "Move the gripper above each chosen object")
-        self.pregrasp_height = declare(self, "pregrasp_height", 0.12,
-                                       "Height of the fingertips above a chosen object's centroid, metres", 0.03, 0.5)
-        self.timeout = declare(self, "motion_timeout", 20.0, "Longest a motion may take, seconds", 1.0, 300.0)
+        declare(self, "pregrasp_height", 0.12, "Height of the fingertips above a chosen object's centroid, metres",
+                0.03, 0.5)
+        declare(self, "motion_timeout", 20.0, "Longest a motion may take, seconds", 1.0, 300.0)
         for name, vantage in list(world.config.vantages.items()):
-            world.config.vantages[name] = type(vantage)(*declare(
-                self, f"vantages.{name}", [vantage.azimuth_deg, vantage.elevation_deg, vantage.distance],
-                f"Vantage point {name!r}: azimuth and elevation (degrees) and distance (metres) from the workspace"))
+            values = declare(self, f"vantages.{name}", [vantage.azimuth_deg, vantage.elevation_deg, vantage.distance],
+                             f"Vantage point {name!r}: azimuth and elevation (degrees) and distance (metres) from "
+                             "the workspace centre")
+            try:
+                world.config.vantages[name] = Vantage.parse(values)
+            except ValueError as err:
+                raise ParameterError(f"parameter 'vantages.{name}': {err}") from err
+        self.add_on_set_parameters_callback(self.on_parameters)
         try:
             self.world.move_camera(world.vantage_pose(initial))
         except (KeyError, UnreachableError) as err:
@@ -59,6 +65,17 @@ class ArmNode(Node):
         self.hand_pub = self.create_publisher(PoseStamped, "/arm/hand_pose", qos.SENSOR)
         self.create_timer(0.1, self.publish_state)
         self.get_logger().info(f"at vantage {initial!r}; vantages: {', '.join(world.config.vantages)}")
+
+    def on_parameters(self, params) -> SetParametersResult:
+        """A changed vantage point applies to the next move; a malformed one is refused."""
+        for param in params:
+            if param.name.startswith("vantages."):
+                try:
+                    vantage = Vantage.parse(param.value)
+                except ValueError as err:
+                    return SetParametersResult(successful=False, reason=f"{param.name}: {err}")
+                self.world.config.vantages[param.name.removeprefix("vantages.")] = vantage
+        return SetParametersResult(successful=True)
 
     def execute(self, goal_handle) -> MoveToVantage.Result:
         received = time.monotonic()
@@ -107,7 +124,7 @@ class ArmNode(Node):
         """Run a planned motion on the physics clock, with feedback; 'done', 'canceled' or 'timed out'."""
         self.world.start_motion(waypoints)
         start_distance = max(current_pose().distance_to(target)[0], 1e-6)
-        deadline = time.monotonic() + self.timeout
+        deadline = time.monotonic() + self.get_parameter("motion_timeout").value
         while self.world.moving:
             if (goal_handle is not None and goal_handle.is_cancel_requested) or self.preempt.is_set():
                 self.world.stop_motion()
@@ -128,7 +145,7 @@ class ArmNode(Node):
         if not self.get_parameter("pregrasp").value or msg.status not in CHOSEN or msg.chosen_id == 0:
             return
         p = msg.chosen_position
-        goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.pregrasp_height)
+        goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.get_parameter("pregrasp_height").value)
         goals = self.goals
         try:  # planned outside the motion lock: a vantage goal arriving meanwhile does not wait for it
             waypoints = self.world.plan_hand_move(goal)

@@ -17,8 +17,10 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from snare_ros import qos
+from snare_ros.launcher import config_dir
 from snare_ros.node_runner import ParameterError, declare, run
-from snare_ros.sim.scene import Scene
+from snare_ros.sim.panda import UnreachableError
+from snare_ros.sim.scene import Scene, read_scene_file
 from snare_ros.sim.world import PHYSICS_HZ, SimWorld
 
 CLOCK_HZ = 50.0
@@ -35,12 +37,15 @@ class SimNode(Node):
         self.real_time_factor = declare(self, "real_time_factor", 1.0,
                                         "Simulated seconds per wall second", 0.01, 100.0)
         scene_file = declare(self, "scene_file", "", "JSON scene to load (empty: a clear table)")
+        self.scene_dirs = declare(self, "scene_dirs", [str(config_dir() / "scenes")],
+                                  "Directories scene files may be read from; any other scene_file is refused",
+                                  read_only=True)
         self.truth_pub = self.create_publisher(String, "/sim/ground_truth", qos.LATCHED)
         self.create_service(Trigger, "/sim/reset", self.handle_reset)
         try:
             self.load(scene_file)
         except ValueError as err:
-            raise ParameterError(str(err)) from err
+            raise ParameterError(f"parameter 'scene_file': {err}") from err
         self.add_on_set_parameters_callback(self.on_parameters)
         self.last_tick = time.monotonic()
         self.create_timer(1.0 / CLOCK_HZ, self.tick, MutuallyExclusiveCallbackGroup())
@@ -56,10 +61,13 @@ class SimNode(Node):
             self.last_tick += steps / rate
 
     def load(self, scene_file: str) -> None:
-        scene = Scene.load(scene_file) if scene_file else Scene()
-        names = self.world.load_scene(scene)
+        """Load a scene, or raise ValueError with the reason and leave the table as it was."""
+        scene = read_scene_file(scene_file, self.scene_dirs) if scene_file else Scene()
+        loaded = self.world.load_scene(scene)
+        for warning in loaded.warnings:
+            self.get_logger().warning(f"scene {scene_file}: {warning}")
         self.publish_truth()
-        self.get_logger().info(f"scene {scene_file or '(clear table)'}: {', '.join(names) or 'no objects'}")
+        self.get_logger().info(f"scene {scene_file or '(clear table)'}: {', '.join(loaded.bodies) or 'no objects'}")
 
     def publish_truth(self) -> None:
         truth = {"sim_time": self.world.sim_time, "table": self.world.table, "robot": self.world.panda.body,
@@ -79,9 +87,14 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def handle_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
-        self.world.reset()
+        try:
+            self.world.reset()
+        except (ValueError, UnreachableError) as err:  # the scene's dataset went away, the vantage was changed
+            response.success, response.message = False, f"reset failed: {err}"
+            self.get_logger().error(response.message)
+        else:
+            response.success, response.message = True, "scene reloaded, camera at the initial vantage point"
         self.publish_truth()
-        response.success, response.message = True, "scene reloaded, camera at the initial vantage point"
         return response
 
 

@@ -67,7 +67,7 @@ def test_frames_have_the_configured_intrinsics(world):
 def test_scene_load_clear_reset_and_ground_truth():
     w = SimWorld()
     try:
-        ids = w.load_scene(Scene((BOX, CAN)))
+        ids = w.load_scene(Scene((BOX, CAN))).bodies
         truth = {t["name"]: t for t in w.ground_truth()}
         assert set(truth) == {"box", "can"} and truth["box"]["body"] == ids["box"]
         np.testing.assert_allclose(truth["can"]["position"][:2], (CAN.x, CAN.y), atol=0.005)
