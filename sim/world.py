@@ -203,6 +203,8 @@ class SimWorld:
 
     def plan_hand_move(self, hand_goal: Pose) -> list[np.ndarray]:
         """Checked waypoints that bring panda_hand to hand_goal without touching the table or the objects."""
+        if not (np.isfinite(hand_goal.position).all() and np.isfinite(hand_goal.orientation).all()):
+            raise UnreachableError(f"the goal {hand_goal.position.tolist()} is not a finite pose")
         with self.lock:
             q = self.panda.solve_ik(hand_goal, self.config.tolerance)
             return self.panda.plan(q, [self.table, *self.objects.values()], self.config.table_clearance_m)

@@ -8,16 +8,18 @@ import sys
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import Point
 from rclpy.action import ActionClient
 from sensor_msgs.msg import Image
 from snare_msgs.action import MoveToVantage
+from snare_msgs.msg import GroundingResult
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
 from snare_ros.probe import Probe
-from snare_ros.ros_io import image_to_numpy, msg_to_pose
+from snare_ros.ros_io import image_to_numpy, msg_to_pose, pose_to_msg
 from snare_ros.sim.geometry import look_at, spherical_eye
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import Vantage, WorldConfig
@@ -75,10 +77,11 @@ def truth_names(probe: Probe) -> list[str]:
     return [o["name"] for o in json.loads(probe.inbox[TRUTH][-1].data)["objects"]]
 
 
-def move(probe: Probe, vantage: str) -> MoveToVantage.Result:
+def move(probe: Probe, vantage: str = "", camera_pose=None) -> MoveToVantage.Result:
     assert probe.moves.wait_for_server(timeout_sec=10)
-    handle = probe.wait_future(probe.moves.send_goal_async(MoveToVantage.Goal(vantage=vantage)), 10, "acceptance")
-    return probe.wait_future(handle.get_result_async(), 60, f"the move to {vantage}").result
+    goal = MoveToVantage.Goal(vantage=vantage) if camera_pose is None else MoveToVantage.Goal(camera_pose=camera_pose)
+    handle = probe.wait_future(probe.moves.send_goal_async(goal), 10, "acceptance")
+    return probe.wait_future(handle.get_result_async(), 60, f"the move to {vantage or 'a pose'}").result
 
 
 def test_a_scene_whose_dataset_is_missing_is_refused_and_the_sim_keeps_running(sim, scenes):
@@ -142,6 +145,20 @@ def test_bad_run_time_parameters_are_refused_and_every_node_keeps_working(sim):
     assert sim.process.poll() is None
     new_depth_frame(sim)
     assert camera_at(move(sim, "left"), WorldConfig().vantages["left"])
+
+
+def test_non_finite_positions_from_a_peer_are_refused_and_the_arm_keeps_working(sim):
+    nan = float("nan")
+    referents = sim.node.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
+    sim.spin_until(lambda: referents.get_subscription_count() > 0, 10, "the arm's referent subscription")
+    referents.publish(GroundingResult(status=GroundingResult.STATUS_OK, chosen_id=1,
+                                      chosen_position=Point(x=nan, y=0.0, z=0.1)))
+    far = pose_to_msg(look_at((0.5, 0.0, 0.4), (0.5, 0.0, 0.0)))
+    far.position.x = nan
+    aborted = move(sim, camera_pose=far)
+    assert not aborted.success and "not a finite pose" in aborted.message
+    assert camera_at(move(sim, "initial"), WorldConfig().vantages["initial"])
+    assert sim.process.poll() is None
 
 
 def test_a_changed_vantage_applies_to_the_next_move(sim):

@@ -45,6 +45,16 @@ def test_a_goal_under_the_table_is_refused(world):
         world.plan_hand_move(Pose.of((0.5, 0.3, 0.02), (1.0, 0.0, 0.0, 0.0)))
 
 
+def test_a_non_finite_goal_is_unreachable_and_the_arm_stays_put(world):
+    before = world.joints()
+    for position in ((float("nan"), 0.0, 0.3), (0.5, float("inf"), 0.3)):
+        with pytest.raises(UnreachableError, match="not a finite pose"):
+            world.plan_hand_move(world.pregrasp_pose(position, 0.12))
+        with pytest.raises(UnreachableError, match="not a finite pose"):
+            world.plan_camera_move(look_at((0.5, 0.0, 0.4), (0.5, 0.0, 0.0)) * Pose.of(position))
+    np.testing.assert_allclose(world.joints(), before, atol=1e-9)
+
+
 def test_depth_at_the_box_top_matches_geometry(world):
     world.move_camera(world.vantage_pose("top"))
     frame = world.capture()
