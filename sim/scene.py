@@ -13,6 +13,7 @@ import pybullet as p
 
 SHAPES = ("box", "cylinder", "sphere")
 MAX_SCENE_FILE_BYTES = 1_000_000
+MAX_SHOWN_PATH = 200  # characters of a path or an error quoted in a reason
 
 
 class SceneError(ValueError):
@@ -80,7 +81,7 @@ class Scene:
     def load(path: str | Path) -> Scene:
         try:
             return Scene.from_json(Path(path).read_text())
-        except (OSError, ValueError, TypeError) as err:
+        except (OSError, ValueError, TypeError, RecursionError) as err:  # RecursionError: JSON nested too deep
             raise ValueError(f"cannot read scene file {path}: {err}") from err
 
 
@@ -90,15 +91,22 @@ def read_scene_file(path: str, scene_dirs: Sequence[str]) -> Scene:
     Whoever can set the sim's scene_file parameter names the path, so nothing outside the configured
     directories is opened, and nothing but a regular file of reasonable size (a FIFO would block the sim).
     """
-    real = Path(path).resolve()
-    allowed = [Path(d).resolve() for d in scene_dirs]
-    if not any(real.is_relative_to(d) for d in allowed):
-        raise SceneError(f"scene file {path} is outside the scene directories "
+    shown = path if len(path) <= MAX_SHOWN_PATH else f"{path[:MAX_SHOWN_PATH]}..."
+    try:
+        real = Path(path).resolve()
+        allowed = [Path(d).resolve() for d in scene_dirs]
+        inside = any(real.is_relative_to(d) for d in allowed)
+        regular = inside and real.is_file()
+        too_big = regular and real.stat().st_size > MAX_SCENE_FILE_BYTES
+    except (OSError, RuntimeError, ValueError) as err:  # a name too long, a symlink loop, a NUL byte
+        raise SceneError(f"scene file {shown}: {str(err)[:MAX_SHOWN_PATH]}") from err
+    if not inside:
+        raise SceneError(f"scene file {shown} is outside the scene directories "
                          f"({', '.join(map(str, allowed)) or 'none'}; see the sim's scene_dirs parameter)")
-    if not real.is_file():
-        raise SceneError(f"scene file {path} does not exist or is not a regular file")
-    if real.stat().st_size > MAX_SCENE_FILE_BYTES:
-        raise SceneError(f"scene file {path} is larger than {MAX_SCENE_FILE_BYTES} bytes")
+    if not regular:
+        raise SceneError(f"scene file {shown} does not exist or is not a regular file")
+    if too_big:
+        raise SceneError(f"scene file {shown} is larger than {MAX_SCENE_FILE_BYTES} bytes")
     return Scene.load(real)
 
 

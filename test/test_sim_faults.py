@@ -41,6 +41,8 @@ def scenes(tmp_path_factory):
     (allowed / "no_dataset_dir.json").write_text(Scene((BALL, MUG)).to_json())
     (allowed / "overlapping.json").write_text(Scene((BALL, SceneObject("box", 0.41, 0.0))).to_json())
     (outside / "ball.json").write_text(Scene((BALL,)).to_json())
+    (allowed / "loop_a.json").symlink_to(allowed / "loop_b.json")
+    (allowed / "loop_b.json").symlink_to(allowed / "loop_a.json")
     return allowed, outside
 
 
@@ -104,9 +106,11 @@ def test_a_refused_scene_leaves_the_table_and_its_ground_truth_as_they_were(sim,
     assert truth_names(sim) == ["red_box", "blue_can"]
 
 
-def test_scene_files_outside_the_scene_directories_are_refused(sim, scenes):
+def test_scene_files_outside_the_scene_directories_or_unreadable_are_refused(sim, scenes):
     for path in (scenes[1] / "ball.json", scenes[0] / ".." / "outside" / "ball.json", "/etc/passwd"):
         refused(sim, "sim", "scene_file", str(path), "is outside the scene directories")
+    refused(sim, "sim", "scene_file", str(scenes[0] / "loop_a.json"), "Symlink loop")
+    refused(sim, "sim", "scene_file", str(scenes[0] / ("a" * 5000)), "File name too long")
     assert sim.process.poll() is None
 
 

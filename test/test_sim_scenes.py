@@ -92,6 +92,7 @@ def test_a_refused_scene_leaves_the_table_and_its_ground_truth_as_they_were(worl
     ('{"objects": [{"name": "a", "x": 0.5, "y": 0, "mass": 3}]}', "unexpected keyword"),
     ('{"dataset_dir": 7, "objects": []}', "dataset_dir must be a path"),
     ("{", "cannot read scene file"),
+    ("[" * 100000, "cannot read scene file"),
 ])
 def test_malformed_scene_files_are_refused_with_the_reason(tmp_path, text, reason):
     (tmp_path / "bad.json").write_text(text)
@@ -106,13 +107,18 @@ def test_scene_files_are_read_only_from_the_scene_directories(tmp_path):
     (outside / "ok.json").write_text(Scene((BOX,)).to_json())
     assert read_scene_file(str(allowed / "ok.json"), [str(allowed)]).objects == (BOX,)
     (allowed / "link.json").symlink_to(outside / "ok.json")
+    (allowed / "loop_a.json").symlink_to(allowed / "loop_b.json")
+    (allowed / "loop_b.json").symlink_to(allowed / "loop_a.json")
     os.mkfifo(allowed / "fifo.json")
     for path, reason in ((outside / "ok.json", "outside the scene directories"),
                          (allowed / ".." / "elsewhere" / "ok.json", "outside the scene directories"),
                          (allowed / "link.json", "outside the scene directories"),
                          ("/etc/passwd", "outside the scene directories"),
                          (allowed / "fifo.json", "not a regular file"),
-                         (allowed / "missing.json", "does not exist")):
+                         (allowed / "missing.json", "does not exist"),
+                         (allowed / "loop_a.json", "Symlink loop"),
+                         (allowed / ("a" * 5000), "File name too long"),
+                         (allowed / "nul\x00.json", "embedded null byte")):
         with pytest.raises(SceneError, match=reason):
             read_scene_file(str(path), [str(allowed)])
 
