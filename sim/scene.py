@@ -14,6 +14,8 @@ import pybullet as p
 SHAPES = ("box", "cylinder", "sphere")
 MAX_SCENE_FILE_BYTES = 1_000_000
 MAX_SHOWN_PATH = 200  # characters of a path or an error quoted in a reason
+MAX_OBJECTS = 100  # placement checks are pairwise
+MAX_PRIMITIVE_SIZE_M = 1.0  # the table is 0.8 x 1.2 m
 
 
 class SceneError(ValueError):
@@ -47,8 +49,8 @@ class SceneObject:
                              f"color={self.color!r}")
         if self.dataset_id is None and self.shape not in SHAPES:
             raise ValueError(f"object {self.name!r}: unknown shape {self.shape!r} (one of {SHAPES})")
-        if self.dataset_id is None and min(self.size) <= 0:
-            raise ValueError(f"object {self.name!r}: sizes must be positive, got {self.size}")
+        if self.dataset_id is None and not (0 < min(self.size) and max(self.size) <= MAX_PRIMITIVE_SIZE_M):
+            raise ValueError(f"object {self.name!r}: sizes must be in (0, {MAX_PRIMITIVE_SIZE_M}] m, got {self.size}")
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,8 @@ class Scene:
     dataset_dir: str | None = None
 
     def __post_init__(self) -> None:
+        if len(self.objects) > MAX_OBJECTS:
+            raise ValueError(f"a scene holds at most {MAX_OBJECTS} objects, got {len(self.objects)}")
         repeated = sorted(name for name, count in Counter(o.name for o in self.objects).items() if count > 1)
         if repeated:
             raise ValueError(f"object names must be unique; repeated: {', '.join(repeated)}")

@@ -91,6 +91,8 @@ def test_a_refused_scene_leaves_the_table_and_its_ground_truth_as_they_were(worl
     ('{"objects": [{"name": "", "x": 0.5, "y": 0}]}', "non-empty strings"),
     ('{"objects": [{"name": "a", "x": 0.5, "y": 0, "mass": 3}]}', "unexpected keyword"),
     ('{"dataset_dir": 7, "objects": []}', "dataset_dir must be a path"),
+    ('{"objects": [{"name": "a", "x": 0.5, "y": 0, "size": [3, 3, 3]}]}', r"sizes must be in \(0, 1.0\] m"),
+    (json.dumps({"objects": [{"name": str(i), "x": 0.5, "y": 0} for i in range(101)]}), "at most 100 objects"),
     ("{", "cannot read scene file"),
     ("[" * 100000, "cannot read scene file"),
 ])
