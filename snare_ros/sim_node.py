@@ -28,11 +28,16 @@ CLOCK_HZ = 50.0
 MAX_LAG_S = 0.5
 
 
+SIM_TIME_REASON = "use_sim_time needs a /clock and nothing publishes one here: every stamp would stay at zero"
+
+
 class SimNode(Node):
     """Steps physics on the simulator's own clock and loads scenes given by the scene_file parameter."""
 
     def __init__(self, world: SimWorld) -> None:
         super().__init__("sim")
+        if self.get_parameter("use_sim_time").value:
+            raise ParameterError(f"parameter 'use_sim_time': {SIM_TIME_REASON}")
         self.world = world
         self.real_time_factor = declare(self, "real_time_factor", 1.0,
                                         "Simulated seconds per wall second", 0.01, 100.0)
@@ -103,9 +108,19 @@ def run_with_world(drivers: list[type[Node]], argv: list[str] | None = None) -> 
 
     def nodes():
         world = SimWorld()
-        return [SimNode(world), *(driver(world) for driver in drivers)]
+        built = [SimNode(world), *(driver(world) for driver in drivers)]
+        for node in built:
+            node.add_on_set_parameters_callback(refuse_sim_time)
+        return built
 
     return run(nodes, argv)
+
+
+def refuse_sim_time(params) -> SetParametersResult:
+    """The simulator stamps with the wall clock; a node switched to sim time would stamp zero."""
+    if any(param.name == "use_sim_time" and param.value for param in params):
+        return SetParametersResult(successful=False, reason=SIM_TIME_REASON)
+    return SetParametersResult(successful=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -97,6 +97,7 @@ def test_unreachable_goals_abort_with_a_message_and_the_arm_stays_usable(probe):
     ("arm_node", "vantages.left:=[120.0,50.0]", "parameter 'vantages.left': needs [azimuth_deg"),
     ("camera_node", "near:=5.0", "need 0 < near < far"),
     ("sim_node", "scene_file:=/etc/passwd", "parameter 'scene_file': scene file /etc/passwd is outside"),
+    ("sim_node", "use_sim_time:=true", "parameter 'use_sim_time': use_sim_time needs a /clock"),
 ])
 def test_bad_parameters_give_a_clear_error_not_a_traceback(module, arg, message):
     done = subprocess.run([sys.executable, "-m", f"snare_ros.{module}", "--ros-args", "-p", arg],
