@@ -40,6 +40,7 @@ def scenes(tmp_path_factory):
     (allowed / "missing_dataset.json").write_text(Scene((BALL, MUG), "/nonexistent/simsnare").to_json())
     (allowed / "no_dataset_dir.json").write_text(Scene((BALL, MUG)).to_json())
     (allowed / "overlapping.json").write_text(Scene((BALL, SceneObject("box", 0.41, 0.0))).to_json())
+    (allowed / "touching.json").write_text(Scene((BALL, SceneObject("box", 0.455, 0.0))).to_json())
     (outside / "ball.json").write_text(Scene((BALL,)).to_json())
     (allowed / "loop_a.json").symlink_to(allowed / "loop_b.json")
     (allowed / "loop_b.json").symlink_to(allowed / "loop_a.json")
@@ -58,7 +59,7 @@ def sim(ros, scenes, tmp_path_factory):
         probe.moves = ActionClient(probe.node, MoveToVantage, "/arm/move_to_vantage")
         probe.reset = probe.node.create_client(Trigger, "/sim/reset")
         probe.spin_until(lambda: len(probe.inbox[DEPTH]) >= 2 and probe.inbox[TRUTH], 120, "frames and ground truth")
-        probe.process = process
+        probe.process, probe.log = process, group.processes[0].log
         yield probe
         probe.close()
         assert process.poll() is None, "the sim exited during the tests"
@@ -100,10 +101,22 @@ def test_a_refused_scene_leaves_the_table_and_its_ground_truth_as_they_were(sim,
         refused(sim, "sim", "scene_file", str(scenes[0] / scene), reason)
         moved = np.abs(np.nan_to_num(new_depth_frame(sim) - before, nan=1.0)) > 0.005
         assert moved.mean() < 0.001, f"{moved.mean():.1%} of the depth image changed after refusing {scene}"
+    assert truth_names(sim) == ["red_box", "blue_can"]
     count = len(sim.inbox[TRUTH])
     assert sim.wait_future(sim.reset.call_async(Trigger.Request()), 30, "the reset").success
     sim.spin_until(lambda: len(sim.inbox[TRUTH]) > count, 10, "the ground truth after the reset")
     assert truth_names(sim) == ["red_box", "blue_can"]
+
+
+def test_a_touching_scene_loads_with_a_warning_in_the_log(sim, scenes):
+    count = len(sim.inbox[TRUTH])
+    sim.set_parameters("sim", scene_file=str(scenes[0] / "touching.json"))
+    try:
+        sim.spin_until(lambda: len(sim.inbox[TRUTH]) > count, 30, "the touching scene's ground truth")
+        assert truth_names(sim) == ["ball", "box"]
+        assert "objects 'ball' and 'box' are 0.5 cm apart; the segmenter may see" in sim.log.read_text()
+    finally:
+        sim.set_parameters("sim", scene_file=TWO_BLOCKS)
 
 
 def test_scene_files_outside_the_scene_directories_or_unreadable_are_refused(sim, scenes):
