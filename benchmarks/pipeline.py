@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+import torch
 
 from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.dataset.snare_format import load_records
@@ -58,6 +59,7 @@ def plan_requests(dataset: Path, count: int, seed: int, folder: Path) -> list[tu
 
 def in_process(requests: list[tuple[Path, str]]) -> list[dict]:
     """Each request answered by the selector over SimRobot, then the pre-grasp; seconds per stage."""
+    torch.set_num_threads(1)  # with two, on this loaded 2-core machine, the encoder ran 10-20x slower
     model = load_grounding_model(None, head="lagor")
     selector = ReferentSelector(model, SelectorConfig(azimuths={n: v.azimuth_deg for n, v in DEFAULT_VANTAGES.items()}))
     world = SimWorld()

@@ -33,6 +33,7 @@ SCENE = config_dir() / "scenes" / "two_blocks.json"
 def raw_render_rate(width: int, height: int, seconds: float) -> float:
     world = SimWorld()
     world.load_scene(Scene.load(SCENE))
+    world.move_camera(world.vantage_pose("initial"))  # where the sim's camera starts: the cost depends on the view
     spec = CameraSpec(width=width, height=height)
     frames, start = 0, time.monotonic()
     while time.monotonic() - start < seconds:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -107,6 +108,7 @@ class SimWorld:
         self.objects: dict[str, int] = {}
         self.scene = Scene()
         self._trajectory: list[np.ndarray] = []
+        self.stopped_at = 0.0  # system-clock time the last motion ended: frames after it show where it went
 
     def close(self) -> None:
         with self.lock:
@@ -155,6 +157,8 @@ class SimWorld:
             for _ in range(steps):
                 if self._trajectory:
                     self.panda.command(self._trajectory.pop(0))
+                    if not self._trajectory:
+                        self.stopped_at = time.time()
                 p.stepSimulation(physicsClientId=self.client)
                 self.sim_time += 1.0 / PHYSICS_HZ
 

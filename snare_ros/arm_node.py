@@ -18,7 +18,7 @@ from std_msgs.msg import Header
 
 from snare_ros import qos
 from snare_ros.node_runner import ParameterError, declare
-from snare_ros.ros_io import msg_to_pose, pose_to_msg
+from snare_ros.ros_io import msg_to_pose, pose_to_msg, to_stamp
 from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
 from snare_ros.sim.world import SimWorld, Vantage
 
@@ -103,6 +103,7 @@ class ArmNode(Node):
         begun = self.world.sim_time
         outcome = self.follow(waypoints, self.world.camera_pose, target, goal_handle)
         result.motion_seconds = self.world.sim_time - begun
+        result.settled = to_stamp(self.world.stopped_at)
         result.camera_pose = pose_to_msg(self.world.camera_pose())
         result.position_error, result.orientation_error = self.world.camera_pose().distance_to(target)
         tol = self.world.config.tolerance

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -15,6 +17,7 @@ from snare_ros.ros_io import camera_info, numpy_to_image, pose_to_msg
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.world import SimWorld
 
+MOTION_POLL_S = 0.01  # how often a paused camera checks whether the arm has stopped
 OPTICAL_FRAME = "wrist_camera_optical_frame"
 WORLD_FRAME = "world"
 
@@ -46,8 +49,13 @@ class CameraNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "/wrist_camera/pose", qos.SENSOR)
         self.seg_pub = (self.create_publisher(Image, "/wrist_camera/segmentation/image_raw", qos.SENSOR)
                         if self.publish_segmentation else None)
-        # Its own group: rendering takes most of a frame period and must not starve the parameter services.
-        self.timer = self.create_timer(1.0 / rate, self.publish_frame, MutuallyExclusiveCallbackGroup())
+        # Frames come from a thread of their own rather than a timer: a render holds the GIL for most of a
+        # frame period, and an executor's dispatch of each timer call came on top (0.74-0.83 of the raw rate).
+        self.period = 1.0 / rate
+        self.stopping = False
+        self.wake = threading.Event()  # a new rate or close() ends the wait for the next frame
+        self.streamer = threading.Thread(target=self.stream, name="camera", daemon=True)
+        self.streamer.start()
         self.add_on_set_parameters_callback(self.on_parameters)
         self.get_logger().info(f"publishing {self.spec.width}x{self.spec.height} RGB-D at {rate:g} Hz")
 
@@ -55,11 +63,43 @@ class CameraNode(Node):
         """rate_hz changes at run time; the image format is fixed at start-up."""
         for param in params:
             if param.name == "rate_hz":
-                self.timer.timer_period_ns = int(1e9 / param.value)
-                self.timer.reset()
+                self.period = 1.0 / param.value
+                self.wake.set()
             elif param.name != "use_sim_time":
                 return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
         return SetParametersResult(successful=True)
+
+    def stream(self) -> None:
+        """One frame per period; a late frame starts the next period, without a burst to catch up.
+
+        No frames while the arm moves: in the simulator a render takes the physics its CPU (one GIL), the
+        segmenter would spend its own on views nobody asks for, and the first frame after the arm stops
+        would queue behind them; it comes as soon as the arm stops. A real camera streams on its own
+        hardware regardless.
+        """
+        due = time.monotonic()
+        while not self.stopping:
+            if self.world.moving:  # the first frame comes as soon as the arm stops
+                due = time.monotonic()
+                self.wake.wait(MOTION_POLL_S)
+            elif time.monotonic() < due:
+                self.wake.wait(due - time.monotonic())
+            else:
+                try:
+                    self.publish_frame()
+                except Exception:
+                    if not self.context.ok():  # shut down by a signal before close() stopped this thread
+                        return
+                    raise
+                due = max(due + self.period, time.monotonic())
+                continue
+            self.wake.clear()
+            due = min(due, time.monotonic() + self.period)  # a shorter period applies at once
+
+    def close(self) -> None:
+        self.stopping = True
+        self.wake.set()
+        self.streamer.join(timeout=5.0)
 
     def publish_frame(self) -> None:
         # Stamped with the moment the world is captured, as a camera stamps the exposure, not the readout.

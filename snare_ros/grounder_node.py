@@ -89,6 +89,7 @@ class GrounderNode(Node):
         self.received = 0
         self.last_view: SegmentedView | None = None
         self.timings = Timings()  # the current request's, besides the model's (in its Answer)
+        self.settled: Time | None = None  # when the arm came to rest after the last move
         self.worker = threading.Thread(target=self.serve, name="grounder-worker", daemon=True)
         self.worker.start()
         self.get_logger().info(f"ready: {head} head, {settings['num_views']} view(s), {policy} vantage")
@@ -143,7 +144,7 @@ class GrounderNode(Node):
         while (item := self.requests.get()) is not None:
             request_id, text = item
             start = time.monotonic()
-            self.last_view, self.timings = None, Timings()
+            self.last_view, self.timings, self.settled = None, Timings(), None
             answer = self.get_selector().answer(text, self)
             if not self.context.ok():
                 return
@@ -177,13 +178,17 @@ class GrounderNode(Node):
         self.timings.arm_wait += accepted - sent + outcome.wait_seconds
         self.timings.motion += time.monotonic() - accepted - outcome.wait_seconds
         self.timings.motion_sim_s += outcome.motion_seconds
+        self.settled = Time.from_msg(outcome.settled) if outcome.settled.sec else None
         if not outcome.success:
             self.get_logger().warning(f"move to {vantage}: {outcome.message}")
         return outcome.success
 
     def look(self) -> list[SeenObject]:
         called = self.get_clock().now()
-        view, delivered = self.next_view(called)
+        # A frame captured once the arm came to rest shows this vantage, even one captured before the call.
+        after = called if self.settled is None else self.settled
+        self.settled = None
+        view, delivered = self.next_view(after)
         LookTimes(called.nanoseconds * 1e-9, stamp_seconds(view.header.stamp), stamp_seconds(view.frame_published),
                   stamp_seconds(view.frame_received), stamp_seconds(view.segmented), delivered).add_to(self.timings)
         self.last_view = view

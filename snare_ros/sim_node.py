@@ -8,10 +8,10 @@ ground truth; CameraNode and ArmNode are the parts a real robot replaces with it
 from __future__ import annotations
 
 import json
+import threading
 import time
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -53,7 +53,19 @@ class SimNode(Node):
             raise ParameterError(f"parameter 'scene_file': {err}") from err
         self.add_on_set_parameters_callback(self.on_parameters)
         self.last_tick = time.monotonic()
-        self.create_timer(1.0 / CLOCK_HZ, self.tick, MutuallyExclusiveCallbackGroup())
+        # Physics steps on a thread of its own: a render holds the GIL for a frame's time, and a timer's
+        # dispatch through the executor needs the GIL several times per call, so the clock fell behind.
+        self.stopping = threading.Event()
+        self.clock = threading.Thread(target=self.run_clock, name="sim-clock", daemon=True)
+        self.clock.start()
+
+    def run_clock(self) -> None:
+        while not self.stopping.wait(1.0 / CLOCK_HZ):
+            self.tick()
+
+    def close(self) -> None:
+        self.stopping.set()
+        self.clock.join(timeout=5.0)
 
     def tick(self) -> None:
         """Step physics to where real_time_factor puts the simulated clock now."""

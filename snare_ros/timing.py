@@ -47,9 +47,14 @@ class LookTimes:
     delivered: float
 
     def add_to(self, timings: Timings) -> None:
-        """Split the look into waiting for a fresh frame, rendering, transport and segmentation."""
-        timings.frame_wait += max(0.0, self.captured - self.called)
-        timings.rendering += max(0.0, self.published - self.captured)
-        timings.transport += max(0.0, self.received_all - self.published) + max(0.0, self.delivered - self.segmented)
-        timings.segmentation += max(0.0, self.segmented - self.received_all)
-
+        """Split the look's wall time (call to delivery) into waiting for a fresh frame, rendering, transport
+        and segmentation; what happened before the call (a frame captured as the arm stopped) is not counted."""
+        captured = max(self.called, self.captured)
+        published = max(captured, self.published)
+        received_all = max(published, self.received_all)
+        segmented = max(received_all, self.segmented)
+        delivered = max(segmented, self.delivered)
+        timings.frame_wait += captured - self.called
+        timings.rendering += published - captured
+        timings.transport += received_all - published + delivered - segmented
+        timings.segmentation += segmented - received_all

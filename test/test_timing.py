@@ -19,10 +19,15 @@ def test_a_look_splits_into_wait_render_transport_and_segmentation():
     assert timings.segmentation == pytest.approx(0.12)
 
 
-def test_a_frame_captured_before_the_call_costs_no_negative_wait():
+def test_only_what_follows_the_call_counts_for_a_frame_captured_before_it():
     timings = Timings()
-    LookTimes(10.0, 9.9, 10.1, 10.1, 10.2, 10.2).add_to(timings)
-    assert timings.frame_wait == 0.0 and timings.rendering == pytest.approx(0.2)
+    LookTimes(called=10.0, captured=9.9, published=10.1, received_all=10.1, segmented=10.2,
+              delivered=10.2).add_to(timings)
+    assert timings.frame_wait == 0.0 and timings.rendering == pytest.approx(0.1)
+    assert timings.segmentation == pytest.approx(0.1) and timings.transport == pytest.approx(0.0)
+    late = Timings()
+    LookTimes(10.0, 9.0, 9.1, 9.1, 9.5, 10.05).add_to(late)  # already segmented: only its delivery counts
+    assert (late.rendering, late.segmentation, late.transport) == (0.0, 0.0, pytest.approx(0.05))
 
 
 def test_timings_add_stage_by_stage_and_compute_leaves_out_motion_and_waits():
@@ -36,6 +41,7 @@ def test_timings_add_stage_by_stage_and_compute_leaves_out_motion_and_waits():
 def sim_node(ros):
     world = SimWorld()
     node = SimNode(world)
+    node.close()  # its clock thread stops: the tests tick by hand
     yield node
     node.destroy_node()
     world.close()
