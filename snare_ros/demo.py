@@ -20,7 +20,7 @@ import cv2
 import rclpy
 
 from snare_ros.dataset.snare_format import Record, load_records
-from snare_ros.launcher import ProcessGroup
+from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.referent import Status
 from snare_ros.ros_io import image_to_numpy
@@ -83,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init()
     right = asked = 0
     with ProcessGroup(args.out / "logs") as group:
-        group.start("sim", {"real_time_factor": 2.0})
+        scene_dirs = [str(config_dir() / "scenes"), str(args.out.resolve())]  # the demo writes its scenes to out
+        group.start("sim", {"real_time_factor": 2.0, "scene_dirs": scene_dirs})
         group.start("segmenter")
         group.start("grounder", {"view_policy": args.policy})
         client = PipelineClient("demo")

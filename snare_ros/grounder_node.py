@@ -1,26 +1,33 @@
 """Grounder node: a referring expression in, the chosen object out, after a second look.
 
-Expressions are queued and answered one at a time, in arrival order, each with exactly one
-GroundingResult. The ROS callbacks only hand messages over; a worker thread runs the library's
-ReferentSelector against this node's view of the robot (the arm's action, the segmenter's views).
+Requests come as /snare/ground goals (snare_msgs/action/Ground) and /snare/expression messages; both
+join one queue, in the order the grounder takes them, and a worker thread answers them one at a time,
+each with exactly one GroundingResult (published on /snare/referent; a goal also gets it as its result).
+The ROS callbacks only hand requests over; the worker runs the library's ReferentSelector against this
+node's view of the robot (the arm's action, the segmenter's views). On SIGINT/SIGTERM whatever is still
+queued is answered SHUTDOWN before the node stops.
 """
 
 from __future__ import annotations
 
+import os
 import queue
+import signal
 import threading
 import time
 from collections import deque
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
-from rclpy.action import ActionClient
+from rclpy.action import ActionClient, ActionServer, CancelResponse
+from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import Image
-from snare_msgs.action import MoveToVantage
+from snare_msgs.action import Ground, MoveToVantage
 from snare_msgs.msg import GroundingResult, SegmentedView
 from std_msgs.msg import Header, String
 
@@ -30,6 +37,7 @@ from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.referent import (
     POLICIES,
     Answer,
+    Progress,
     ReferentSelector,
     RequestError,
     SeenObject,
@@ -37,10 +45,34 @@ from snare_ros.referent import (
     Status,
     debug_image,
 )
+from snare_ros.requests import SequenceGaps, request_ids, view_problems
 from snare_ros.ros_io import image_to_numpy, numpy_to_image, point, stamp_seconds
+from snare_ros.sim.world import DEFAULT_VANTAGES
 from snare_ros.timing import LookTimes, Timings
 
 SECOND_VANTAGES = ["left_high", "right_high", "left", "right", "far_left", "far_right"]
+
+
+def check_start_up_settings(settings: dict) -> None:
+    """A policy or vantage name the grounder cannot work with stops start-up (ParameterError: exit 2)."""
+    if settings["policy"] not in POLICIES:
+        raise ParameterError(f"view_policy must be one of {', '.join(POLICIES)}, got {settings['policy']!r}")
+    named = [("initial_vantage", settings["initial_vantage"]), ("fixed_vantage", settings["fixed_vantage"]),
+             *(("second_vantages", name) for name in settings["second_vantages"])]
+    for parameter, name in named:
+        if name not in DEFAULT_VANTAGES:
+            raise ParameterError(f"{parameter}: unknown vantage {name!r} (the arm has {', '.join(DEFAULT_VANTAGES)})")
+
+
+@dataclass
+class Request:
+    """One expression to answer: from the topic (goal None) or a goal of the Ground action."""
+
+    id: int
+    text: str
+    settings: dict = field(default_factory=dict)  # this request's own num_views / policy
+    goal: ServerGoalHandle | None = None
+    answered: threading.Event = field(default_factory=threading.Event)
 
 
 class GrounderNode(Node):
@@ -65,12 +97,11 @@ class GrounderNode(Node):
             max_expression_chars=declare(self, "max_expression_chars", 1000, "Longer expressions are cut",
                                          1, 100000))
         seed = declare(self, "seed", 0, "Seed of the random view policy", 0, 2**31 - 1)
-        if policy not in POLICIES:
-            raise ParameterError(f"view_policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+        check_start_up_settings(settings)
         self.settings, self.seed = settings, seed
         self.add_on_set_parameters_callback(self.on_parameters)
         self.model = self.load_model(checkpoint, head)
-        self.selector: ReferentSelector | None = None
+        self.selectors: dict[tuple, ReferentSelector] = {}
         group = ReentrantCallbackGroup()
         self.views: deque[tuple[SegmentedView, float]] = deque(maxlen=8)  # with when each arrived
         self.colours: deque[Image] = deque(maxlen=8)
@@ -79,19 +110,33 @@ class GrounderNode(Node):
         self.create_subscription(Image, "/wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
                                  qos.SENSOR, callback_group=group)
         # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
-        self.create_subscription(String, "/snare/expression", self.on_expression, qos.RESULTS,
+        self.create_subscription(String, "/snare/expression", self.on_expression, qos.KEEP_EVERY,
                                  callback_group=MutuallyExclusiveCallbackGroup())
+        self.lost = SequenceGaps()
         self.result_pub = self.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
         self.debug_pub = self.create_publisher(Image, "/snare/debug_image", qos.SENSOR)
         self.arm = ActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
         self.arm_params = self.create_client(GetParameters, "/arm/get_parameters", callback_group=group)
-        self.requests: queue.Queue[tuple[int, str] | None] = queue.Queue()
-        self.received = 0
+        self.ids = request_ids(time.time_ns())
+        self.taking = threading.Lock()  # one id order = one queue order, whichever callback takes a request
+        self.unanswered = 0
+        self.requests: queue.Queue[Request | None] = queue.Queue()
+        self.stopping = threading.Event()
+        self.ground_server = ActionServer(self, Ground, "/snare/ground", execute_callback=self.execute_goal,
+                                          handle_accepted_callback=self.on_goal,
+                                          cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+                                          # Goals are taken one at a time, in arrival order (execute_goal runs
+                                          # as an executor task outside this group).
+                                          callback_group=MutuallyExclusiveCallbackGroup(), result_timeout=60,
+                                          **qos.ACTION_KEEP_EVERY)
+        self.current: Request | None = None  # the goal the worker has started
+        self.total_time = 0.0
         self.last_view: SegmentedView | None = None
         self.timings = Timings()  # the current request's, besides the model's (in its Answer)
         self.settled: Time | None = None  # when the arm came to rest after the last move
         self.worker = threading.Thread(target=self.serve, name="grounder-worker", daemon=True)
         self.worker.start()
+        self.watch_signals()
         self.get_logger().info(f"ready: {head} head, {settings['num_views']} view(s), {policy} vantage")
 
     def on_parameters(self, params) -> SetParametersResult:
@@ -111,7 +156,7 @@ class GrounderNode(Node):
             if param.name in ("view_timeout", "move_timeout"):
                 setattr(self, param.name, param.value)
         self.settings.update(updates)
-        self.selector = None
+        self.selectors = {}
         return SetParametersResult(successful=True)
 
     def load_model(self, checkpoint: str, head: str):
@@ -127,46 +172,151 @@ class GrounderNode(Node):
 
     # Callbacks only hand over.
     def on_view(self, msg: SegmentedView, info: dict) -> None:
+        problems = view_problems([o.id for o in msg.objects],
+                                 [(o.centroid.x, o.centroid.y, o.centroid.z) for o in msg.objects])
+        if problems:
+            self.get_logger().warning(f"ignoring a view on /snare/objects: {'; '.join(problems)}",
+                                      throttle_duration_sec=5.0)
+            return
         with self.seen:
             self.views.append((msg, info["received_timestamp"] * 1e-9))
             self.seen.notify_all()
 
-    def on_expression(self, msg: String) -> None:
-        self.requests.put((self.received, msg.data))
-        self.received += 1
+    def on_expression(self, msg: String, info: dict) -> None:
+        missed = self.lost.missed(info.get("publication_sequence_number"))
+        if missed:
+            self.get_logger().warning(f"{missed} expression(s) on /snare/expression were lost before "
+                                      f"{msg.data[:40]!r}: a publisher outran its history (use the /snare/ground "
+                                      "action, or publish with a deeper history)")
+        self.take(msg.data)
 
-    def close(self) -> None:
-        self.requests.put(None)
-        self.worker.join(timeout=5)
+    def on_goal(self, goal: ServerGoalHandle) -> None:
+        """Queue an accepted goal; it starts executing when its turn comes (the worker calls execute())."""
+        settings = {k: v for k, v in (("num_views", goal.request.num_views),
+                                      ("policy", goal.request.view_policy)) if v}
+        ahead = self.take(goal.request.expression, settings, goal)
+        goal.publish_feedback(Ground.Feedback(stage=Ground.Feedback.STAGE_QUEUED, queued_ahead=ahead))
 
-    # The worker.
+    def take(self, text: str, settings: dict | None = None, goal: ServerGoalHandle | None = None) -> int:
+        """Queue a request; how many requests are ahead of it (the one being answered included)."""
+        with self.taking:
+            self.requests.put(Request(next(self.ids), text, settings or {}, goal))
+            self.unanswered += 1
+            return self.unanswered - 1
+
+    # The worker: one request at a time; nothing a request does can end the loop.
     def serve(self) -> None:
-        while (item := self.requests.get()) is not None:
-            request_id, text = item
-            start = time.monotonic()
-            self.last_view, self.timings, self.settled = None, Timings(), None
-            answer = self.get_selector().answer(text, self)
-            if not self.context.ok():
-                return
-            self.publish(request_id, answer, time.monotonic() - start)
+        while (request := self.requests.get()) is not None:
+            if request.goal is None:
+                self.deliver(request, self.answer(request))
+                continue
+            self.current = request
+            request.goal.execute()  # execute_goal answers it in an executor thread
+            while not request.answered.wait(0.5):
+                if not self.context.ok():
+                    return
 
-    def get_selector(self) -> ReferentSelector:
-        """Built at the first request, once the arm can say where its vantage points are."""
-        if self.selector is None:
-            self.selector = ReferentSelector(self.model, SelectorConfig(**self.settings,
-                                                                        azimuths=self.vantage_azimuths()), self.seed)
-        return self.selector
+    def execute_goal(self, goal: ServerGoalHandle) -> Ground.Result:
+        request = self.current
+        try:
+            answer = self.answer(request, self.goal_progress(goal))
+            result = self.deliver(request, answer)
+            if answer.status == Status.CANCELED:
+                goal.canceled()
+            elif answer.status == Status.SHUTDOWN:
+                goal.abort()
+            else:
+                goal.succeed()
+            return Ground.Result(result=result)
+        finally:
+            request.answered.set()
+
+    def goal_progress(self, goal: ServerGoalHandle) -> Progress:
+        """Feedback to the goal's client at each stage; a cancelled goal stops at the next one."""
+        def progress(stage: str, vantages: list[str]) -> None:
+            if goal.is_cancel_requested:
+                raise RequestError(Status.CANCELED, f"the client cancelled the goal before it was answered ({stage})")
+            self.check_running(stage)
+            goal.publish_feedback(Ground.Feedback(stage=stage, vantage_points=vantages))
+        return progress
+
+    def topic_progress(self, stage: str, _vantages: list[str]) -> None:
+        self.check_running(stage)
+
+    def check_running(self, stage: str) -> None:
+        if self.stopping.is_set():
+            raise RequestError(Status.SHUTDOWN, f"the grounder was stopped before it could answer ({stage})")
+
+    def answer(self, request: Request, progress: Progress | None = None) -> Answer:
+        """The request's Answer, whatever goes wrong (a failure is an ERROR answer, never the worker's end)."""
+        start = time.monotonic()
+        self.last_view, self.timings, self.settled = None, Timings(), None
+        try:
+            if request.goal is not None and request.goal.is_cancel_requested:
+                raise RequestError(Status.CANCELED, "the client cancelled the goal while it was queued")
+            self.check_running("queued")
+            answer = self.selector(request.settings).answer(request.text, self, progress or self.topic_progress)
+        except RequestError as failure:
+            answer = Answer(expression=request.text, status=failure.status, message=str(failure))
+        except Exception as err:  # every request must get its answer
+            self.get_logger().error(f"request #{request.id}: {err!r}")
+            answer = Answer(expression=request.text, status=Status.ERROR, message=f"internal error: {err!r}")
+        self.total_time = time.monotonic() - start
+        return answer
+
+    def selector(self, overrides: dict) -> ReferentSelector:
+        """The selector for the current settings plus a goal's own; kept while the arm's vantage table is known."""
+        key = tuple(sorted(overrides.items()))
+        if key in self.selectors:
+            return self.selectors[key]
+        try:
+            config = SelectorConfig(**{**self.settings, **overrides})
+        except ValueError as err:
+            raise RequestError(Status.ERROR, f"the goal's settings: {err}") from err
+        azimuths = self.vantage_azimuths()
+        selector = ReferentSelector(self.model, replace(config, azimuths=azimuths), self.seed)
+        if azimuths:
+            self.selectors[key] = selector
+        return selector
 
     def vantage_azimuths(self) -> dict[str, float]:
         """Azimuths of the vantage points, from the arm's vantages.<name> parameters ({} if it does not say)."""
-        if not self.arm_params.wait_for_service(timeout_sec=self.view_timeout):
-            self.get_logger().warning("the arm's parameters are not available: next-best-view cannot predict views")
-            return {}
         names = [f"vantages.{n}" for n in [self.settings["initial_vantage"], *self.settings["second_vantages"]]]
-        reply = self.wait(self.arm_params.call_async(GetParameters.Request(names=names)), 5.0, "the arm")
+        try:
+            if not self.arm_params.wait_for_service(timeout_sec=self.view_timeout):
+                raise RequestError(Status.ERROR, "its parameter service is not up")
+            reply = self.wait(self.arm_params.call_async(GetParameters.Request(names=names)), 5.0, "the arm")
+        except RequestError as err:
+            self.get_logger().warning(f"the arm's vantage table is not available ({err}): next-best-view "
+                                      "cannot predict views for this request; asking again at the next")
+            return {}
         return {name.split(".", 1)[1]: float(value.double_array_value[0])
                 for name, value in zip(names, reply.values, strict=True) if len(value.double_array_value) == 3}
 
+    def close(self) -> None:
+        """Stop: the worker answers whatever is still queued SHUTDOWN (at once, while the node can publish)."""
+        self.stopping.set()
+        self.requests.put(None)
+        self.worker.join(timeout=30)
+
+    def watch_signals(self) -> None:
+        """SIGINT/SIGTERM: answer the queue first, then shut rclpy down (its own handler would shut it down
+        at once, leaving every queued request unanswered). A thread hears the signal through a wakeup fd,
+        since the main thread may sit in the executor's wait for a long time."""
+        read_fd, write_fd = os.pipe()
+        os.set_blocking(write_fd, False)
+        signal.set_wakeup_fd(write_fd)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: None)
+
+        def on_signal() -> None:
+            os.read(read_fd, 1)
+            self.get_logger().info(f"stopping: answering {self.requests.qsize()} queued request(s) first")
+            self.close()
+            time.sleep(0.5)  # let the last answers leave before the context goes
+            self.context.try_shutdown()
+
+        threading.Thread(target=on_signal, name="grounder-signals", daemon=True).start()
     # The Robot protocol of snare_ros.referent, over ROS.
     def move(self, vantage: str) -> bool:
         if not self.arm.wait_for_server(timeout_sec=self.view_timeout):
@@ -207,36 +357,47 @@ class GrounderNode(Node):
                 if remaining <= 0:
                     raise RequestError(Status.CAMERA_TIMEOUT,
                                        f"no segmented view arrived on /snare/objects within {self.view_timeout:g} s")
-                self.seen.wait(remaining)
+                self.check_running("looking")
+                self.seen.wait(min(remaining, 0.2))
 
     def wait(self, future, timeout: float, what: str):
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
-        if not done.wait(timeout):
-            raise RequestError(Status.ERROR, f"no answer from {what} within {timeout:g} s")
+        deadline = time.monotonic() + timeout
+        while not done.wait(min(0.2, max(0.0, deadline - time.monotonic()))):
+            self.check_running(f"waiting for {what}")
+            if time.monotonic() >= deadline:
+                raise RequestError(Status.ERROR, f"no answer from {what} within {timeout:g} s")
         return future.result()
 
     # Results.
-    def publish(self, request_id: int, answer: Answer, total: float) -> None:
+    def deliver(self, request: Request, answer: Answer) -> GroundingResult:
+        """Publish the answer (and its debug image); a failure to publish is logged, never raised."""
         decided = time.monotonic()
         timings = self.timings.plus(answer.timings)
         result = GroundingResult(
-            header=Header(frame_id="world", stamp=self.get_clock().now().to_msg()), request_id=request_id,
-            expression=answer.expression, status=int(answer.status), message=answer.message,
-            chosen_id=answer.chosen_id, chosen_position=point(answer.chosen_position),
+            header=Header(frame_id="world", stamp=self.get_clock().now().to_msg()), request_id=request.id,
+            received_expression=request.text, expression=answer.expression, status=int(answer.status),
+            message=answer.message, chosen_id=answer.chosen_id, chosen_position=point(answer.chosen_position),
             candidate_ids=answer.candidate_ids, probabilities=answer.probabilities,
             estimated_views=answer.estimated_views, num_views=len(answer.vantages),
             vantage_points=answer.vantages, perception_time=answer.perception_time,
-            motion_time=answer.motion_time, model_time=answer.model_time, total_time=total,
+            motion_time=answer.motion_time, model_time=answer.model_time, total_time=self.total_time,
             motion_sim_time=timings.motion_sim_s, arm_wait_time=timings.arm_wait,
             frame_wait_time=timings.frame_wait, render_time=timings.rendering, transport_time=timings.transport,
             segmentation_time=timings.segmentation, encoding_time=timings.encoding, head_time=timings.head)
         result.publication_time = time.monotonic() - decided
-        self.result_pub.publish(result)
         status = answer.status.name.lower()
-        self.get_logger().info(f"#{request_id} {answer.expression[:60]!r}: {status}: {answer.message}")
-        if self.last_view is not None:
-            self.publish_debug(answer, self.last_view, status)
+        try:
+            self.result_pub.publish(result)
+            self.get_logger().info(f"#{request.id} {answer.expression[:60]!r}: {status}: {answer.message}")
+            if self.last_view is not None:
+                self.publish_debug(answer, self.last_view, status)
+        except Exception as err:  # a context shutting down under the worker
+            print(f"grounder: could not publish the answer to #{request.id}: {err!r}", flush=True)
+        with self.taking:
+            self.unanswered -= 1
+        return result
 
     def publish_debug(self, answer: Answer, view: SegmentedView, status: str) -> None:
         frame = next((c for c in self.colours if c.header.stamp == view.header.stamp), None)

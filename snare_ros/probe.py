@@ -9,10 +9,12 @@ from collections.abc import Callable
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.srv import SetParameters
+from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
+from snare_msgs.action import Ground
 from snare_msgs.msg import GroundingResult
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -65,20 +67,24 @@ class Probe:
 
 
 class PipelineClient(Probe):
-    """A user of the running pipeline: swaps scenes, asks for referents, watches the results and the arm."""
+    """A user of the running pipeline: swaps scenes, asks for referents (the /snare/ground action), watches the
+    results and the arm."""
 
     def __init__(self, name: str = "pipeline_client") -> None:
         super().__init__(name)
-        self.results = self.subscribe(GroundingResult, "/snare/referent", qos.RESULTS)
+        self.results = self.subscribe(GroundingResult, "/snare/referent", qos.KEEP_EVERY)
         self.debug = self.subscribe(Image, "/snare/debug_image", qos.SENSOR)
         self.hand = self.subscribe(PoseStamped, "/arm/hand_pose", qos.SENSOR)
         self.truth = self.subscribe(String, "/sim/ground_truth", qos.LATCHED)
-        self.expressions = self.node.create_publisher(String, "/snare/expression", qos.RESULTS)
+        self.expressions = self.node.create_publisher(String, "/snare/expression", qos.KEEP_EVERY)
         self.segmenter_reset = self.node.create_client(Trigger, "/segmenter/reset")
+        self.ground = ActionClient(self.node, Ground, "/snare/ground", **qos.ACTION_KEEP_EVERY)
+        self.feedback: list[Ground.Feedback] = []
 
     def wait_ready(self, timeout: float = 120.0) -> None:
         self.spin_until(lambda: self.expressions.get_subscription_count() > 0 and self.truth
-                        and self.segmenter_reset.service_is_ready(), timeout, "the grounder and the segmenter")
+                        and self.ground.server_is_ready() and self.segmenter_reset.service_is_ready(), timeout,
+                        "the grounder and the segmenter")
 
     def load_scene(self, scene_file: str) -> dict[str, dict]:
         """Swap the scene on the table and let the segmenter forget its ids; name -> ground truth."""
@@ -88,14 +94,36 @@ class PipelineClient(Probe):
         self.wait_future(self.segmenter_reset.call_async(Trigger.Request()), 10, "the segmenter's reset")
         return {o["name"]: o for o in json.loads(self.truth[-1].data)["objects"]}
 
-    def ask(self, *expressions: str, timeout: float = 120.0) -> list[GroundingResult]:
-        """Publish expressions at once and return their results, one each."""
+    def send(self, *expressions: str, num_views: int = 0, view_policy: str = "") -> list:
+        """Send a goal per expression at once (settings 0 / "": the grounder's); their goal handles, accepted."""
+        sent = [self.ground.send_goal_async(Ground.Goal(expression=text, num_views=num_views, view_policy=view_policy),
+                                            feedback_callback=lambda msg: self.feedback.append(msg.feedback))
+                for text in expressions]
+        self.spin_until(lambda: all(f.done() for f in sent), 60, f"the grounder to take {len(sent)} goal(s)")
+        handles = [f.result() for f in sent]
+        if not all(h.accepted for h in handles):
+            raise RuntimeError("the grounder rejected a goal")
+        return handles
+
+    def results_of(self, handles: list, timeout: float = 120.0) -> list[GroundingResult]:
+        """The answers to sent goals, in the order sent."""
+        pending = [h.get_result_async() for h in handles]
+        self.spin_until(lambda: all(f.done() for f in pending), timeout, f"{len(pending)} answer(s)")
+        return [f.result().result.result for f in pending]
+
+    def ask(self, *expressions: str, timeout: float = 120.0, **settings) -> list[GroundingResult]:
+        """Ask through the action, all at once; their answers, one each, in order."""
+        return self.results_of(self.send(*expressions, **settings), timeout)
+
+    def ask_topic(self, *expressions: str, timeout: float = 120.0) -> list[GroundingResult]:
+        """Publish expressions on /snare/expression at once; the next results that echo them, one each."""
         first = len(self.results)
         for text in expressions:
             self.expressions.publish(String(data=text))
-        self.spin_until(lambda: len(self.results) >= first + len(expressions), timeout,
-                        f"{len(expressions)} result(s)")
-        return self.results[first:first + len(expressions)]
+        wanted = set(expressions)
+        self.spin_until(lambda: len([r for r in self.results[first:] if r.received_expression in wanted])
+                        >= len(expressions), timeout, f"{len(expressions)} result(s)")
+        return [r for r in self.results[first:] if r.received_expression in wanted][:len(expressions)]
 
 
 def nearest_object(truth: dict[str, dict], position) -> str:

@@ -1,10 +1,14 @@
 """The grounder end to end in real processes: sim (camera + arm), segmenter and grounder."""
 
+import re
+import signal
 import time
 
 import numpy as np
 import pytest
+from snare_msgs.action import Ground
 from snare_msgs.msg import GroundingResult as Result
+from std_msgs.msg import String
 
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import PipelineClient, nearest_object
@@ -14,22 +18,43 @@ TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 
 
 @pytest.fixture(scope="module")
-def pipeline(ros, tmp_path_factory):
+def scene_dir(tmp_path_factory):
+    """Where tests write scenes: the sim reads scene files from its scene_dirs only."""
+    return tmp_path_factory.mktemp("scenes")
+
+
+@pytest.fixture(scope="module")
+def processes(ros, tmp_path_factory, scene_dir):
     with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
-        group.start("sim", {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0})
+        group.start("sim", {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0,
+                            "scene_dirs": [str(config_dir() / "scenes"), str(scene_dir)]})
         group.start("segmenter")
         group.start("grounder", {"view_timeout": 30.0})
-        client = PipelineClient("grounder_test")
-        client.wait_ready()
-        yield client
-        client.close()
+        yield group
 
 
-def ask(client: PipelineClient, *expressions: str, timeout: float = 120.0) -> list[Result]:
-    """The results of expressions, checking that no extra result follows them."""
-    answers = client.ask(*expressions, timeout=timeout)
-    time.sleep(0.5)
-    client.executor.spin_once(timeout_sec=0.1)
+@pytest.fixture(scope="module")
+def pipeline(processes):
+    client = PipelineClient("grounder_test")
+    client.wait_ready()
+    yield client
+    client.close()
+
+
+def spin_for(client: PipelineClient, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        client.executor.spin_once(timeout_sec=0.05)
+
+
+def ask(client: PipelineClient, *expressions: str, timeout: float = 120.0, **settings) -> list[Result]:
+    """The answers to goals, checking that /snare/referent carries the same ones and nothing after them."""
+    answers = client.ask(*expressions, timeout=timeout, **settings)
+    # ROS 2 strings end at a NUL: rclpy cuts the text in the sender.
+    assert [a.received_expression for a in answers] == [t.split("\x00")[0] for t in expressions]
+    ids = [a.request_id for a in answers]
+    client.spin_until(lambda: ids[-1] in [r.request_id for r in client.results], 10, "the answers on the topic")
+    spin_for(client, 0.5)
     assert client.results[-len(expressions):] == answers
     return answers
 
@@ -64,20 +89,27 @@ def test_expressions_with_nothing_to_ground_get_a_clear_status(pipeline, text, s
 
 
 def test_long_and_odd_expressions_are_answered(pipeline):
-    long, odd, scripts = ask(pipeline, "the red box " * 834, "the 🍺 red\u200b box\x07", "красная коробка 红色的盒子")
+    pipeline.load_scene(TWO_BLOCKS)
+    long, odd = ask(pipeline, "the red box " * 834, "the 🍺 red\u200b box\x07")
     assert len("the red box " * 834) >= 10000
-    for result in (long, odd, scripts):
+    for result in (long, odd):
         assert result.status in (Result.STATUS_OK, Result.STATUS_UNSURE), result.message
         assert result.chosen_id in result.candidate_ids
-    assert len(long.expression) <= 1000
-    assert "\x07" not in odd.expression and "\u200b" not in odd.expression
+    assert len(long.expression) <= 1000 and "cut to its first 1000 of 10007 characters" in long.message
+    assert "\x07" not in odd.expression and "\u200b" not in odd.expression and "cut" not in odd.message
 
 
-def test_no_object_and_a_single_object(pipeline, tmp_path):
+def test_text_with_no_word_the_model_knows_is_unsure_and_says_why(pipeline):
+    for result in ask(pipeline, "42", "红色的盒子", "красная коробка"):
+        assert result.status == Result.STATUS_UNSURE and "no word of the expression" in result.message
+        assert result.chosen_id in result.candidate_ids  # still the best guess, for the arm to show
+
+
+def test_no_object_and_a_single_object(pipeline, scene_dir):
     pipeline.load_scene("")
     (empty,) = ask(pipeline, "the red box")
     assert empty.status == Result.STATUS_NO_OBJECTS and "no object" in empty.message
-    one = tmp_path / "one.json"
+    one = scene_dir / "one.json"
     mug = SceneObject("mug", 0.5, 0.0, 0.0, "cylinder", (0.07, 0.07, 0.1), (0.9, 0.9, 0.1))
     one.write_text(Scene((mug,)).to_json())
     truth = pipeline.load_scene(str(one))
@@ -112,6 +144,54 @@ def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipe
     assert after.status in (Result.STATUS_OK, Result.STATUS_UNSURE)
 
 
+def test_goals_see_their_stages_and_can_be_cancelled_queued_or_running(pipeline):
+    pipeline.load_scene(TWO_BLOCKS)
+    pipeline.feedback.clear()
+    running, queued, after = pipeline.send("the red box", "the blue can", "the blue can")
+    queued_cancel = queued.cancel_goal_async()
+    pipeline.spin_until(lambda: any(f.stage == "moving" for f in pipeline.feedback), 60, "the first move")
+    running_cancel = running.cancel_goal_async()
+    pipeline.wait_future(running_cancel, 30, "the cancel")
+    pipeline.wait_future(queued_cancel, 30, "the cancel")
+    first, second, third = pipeline.results_of([running, queued, after])
+    assert first.status == Result.STATUS_CANCELED and "cancelled the goal before it was answered" in first.message
+    assert second.status == Result.STATUS_CANCELED and "while it was queued" in second.message
+    assert third.status in (Result.STATUS_OK, Result.STATUS_UNSURE), third.message
+    stages = [f.stage for f in pipeline.feedback]
+    assert stages[:3] == ["queued"] * 3 and {"moving", "looking", "deciding"} <= set(stages)
+    assert [f.queued_ahead for f in pipeline.feedback[:3]] == [0, 1, 2]
+    assert ["initial"] in [list(f.vantage_points) for f in pipeline.feedback if f.stage == "deciding"]
+
+
+def test_a_goal_brings_its_own_settings(pipeline):
+    pipeline.load_scene(TWO_BLOCKS)
+    (one,) = ask(pipeline, "the red box", num_views=1)
+    (bad,) = ask(pipeline, "the red box", view_policy="greedy")
+    assert one.num_views == 1 and one.status in (Result.STATUS_OK, Result.STATUS_UNSURE)
+    assert bad.status == Result.STATUS_ERROR and "the goal's settings" in bad.message and "greedy" in bad.message
+
+
+def test_views_with_unusable_objects_are_ignored_with_a_warning(pipeline, processes):
+    from snare_msgs.msg import SegmentedObject, SegmentedView
+
+    from snare_ros import qos
+
+    truth = pipeline.load_scene(TWO_BLOCKS)
+    bad = pipeline.node.create_publisher(SegmentedView, "/snare/objects", qos.RESULTS)
+    objects = [SegmentedObject(id=7), SegmentedObject(id=7), SegmentedObject(id=0)]
+    objects[1].centroid.x = float("nan")
+    pipeline.spin_until(lambda: bad.get_subscription_count() > 0, 10, "the grounder")
+    for _ in range(5):
+        view = SegmentedView(objects=objects)
+        view.header.stamp = pipeline.node.get_clock().now().to_msg()
+        bad.publish(view)
+    (result,) = ask(pipeline, "the red box")
+    assert nearest_object(truth, result.chosen_position) == "red_box" and 7 not in result.candidate_ids
+    log = next(n.log for n in processes.processes if n.name == "grounder").read_text()
+    assert "ignoring a view on /snare/objects" in log and "ids [7] appear more than once" in log
+    assert "id 0" in log and "not finite" in log
+
+
 def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline):
     pipeline.load_scene(TWO_BLOCKS)
     pipeline.set_parameters("arm", pregrasp=False)
@@ -138,8 +218,90 @@ def test_bad_grounder_parameters_and_checkpoints_stop_start_up_with_a_message(tm
     broken = tmp_path / "broken.pt"
     broken.write_bytes(b"not a checkpoint")
     for arg, message in ((f"checkpoint:={broken}", str(broken)), ("view_policy:=greedy", "view_policy"),
-                         ("model:=transformer", "head")):
+                         ("model:=transformer", "head"), ("fixed_vantage:=behind_the_moon", "behind_the_moon")):
         done = subprocess.run([sys.executable, "-m", "snare_ros.grounder_node", "--ros-args", "-p", arg],
                               env=node_env(), capture_output=True, text=True, timeout=120)
         assert done.returncode == 2, done.stderr[-2000:]
         assert message in done.stderr and "Traceback" not in done.stderr
+        assert len([line for line in done.stderr.splitlines() if line.startswith("error:")]) == 1
+
+
+def unique_nonsense(client: int, i: int) -> str:
+    """A text of its own per (client, i) with no letter or digit: answered BAD_EXPRESSION without the robot."""
+    return "~" * (client + 1) + " " + "".join("!@#$%^&*()"[int(d)] for d in str(i))
+
+
+def test_1000_goals_and_1000_messages_from_four_clients_at_once_are_each_answered_once_in_order(pipeline):
+    """The queue under load, fast: answers that need no robot, so that the test measures the interfaces."""
+    clients = [PipelineClient(f"burst_{k}") for k in range(4)]
+    try:
+        for client in clients:
+            client.wait_ready()
+        per_client = 250
+        goals, published = [], []
+        for k, client in enumerate(clients):
+            goals.append([client.ground.send_goal_async(Ground.Goal(expression=unique_nonsense(k, i)))
+                          for i in range(per_client)])
+            published.append([unique_nonsense(k, per_client + i) for i in range(per_client)])
+            for text in published[-1]:
+                client.expressions.publish(String(data=text))
+        handles = spin_all(clients, [f for fs in goals for f in fs])
+        assert all(h.accepted for h in handles)
+        answers = spin_all(clients, [h.get_result_async() for h in handles])
+        results = [a.result.result for a in answers]
+        sent = [unique_nonsense(k, i) for k in range(4) for i in range(per_client)]
+        assert [r.received_expression for r in results] == sent  # each goal got its own answer
+        assert all(r.status == Result.STATUS_BAD_EXPRESSION for r in results)
+        texts = set(sent) | {t for ts in published for t in ts}
+        spin_all(clients, [], lambda: sum(r.received_expression in texts for r in clients[0].results) >= 2000)
+        on_topic = [r for r in clients[0].results if r.received_expression in texts]
+        assert len(on_topic) == 2000 and len({r.request_id for r in on_topic}) == 2000
+        assert [r.request_id for r in on_topic] == sorted(r.request_id for r in on_topic)  # answered in id order
+        by_text = {r.received_expression: r.request_id for r in on_topic}
+        for k in range(4):  # each client's goals, and each client's messages, in the order it sent them
+            for texts_in_order in ([unique_nonsense(k, i) for i in range(per_client)], published[k]):
+                ids = [by_text[t] for t in texts_in_order]
+                assert ids == sorted(ids)
+    finally:
+        for client in clients:
+            client.close()
+
+
+def spin_all(clients: list[PipelineClient], futures: list, done=None, timeout: float = 300.0) -> list:
+    """Spin every client until the futures are done (or done() holds); their results."""
+    done = done or (lambda: all(f.done() for f in futures))
+    deadline = time.monotonic() + timeout
+    while not done():
+        assert time.monotonic() < deadline, "timed out"
+        for client in clients:
+            client.executor.spin_once(timeout_sec=0.01)
+    return [f.result() for f in futures]
+
+
+def test_messages_a_publisher_overwrote_before_sending_are_reported_with_their_count(pipeline, processes):
+    """A shallow publisher outrunning a stalled grounder: each message is answered or counted lost in a warning
+    (the grounder's log says which), none vanishes in silence."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    shallow = pipeline.node.create_publisher(String, "/snare/expression", QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE))
+    pipeline.spin_until(lambda: shallow.get_subscription_count() > 0, 10, "the grounder")
+    texts = [unique_nonsense(5, i) for i in range(2000)]
+    grounder = next(n for n in processes.processes if n.name == "grounder")
+    grounder.process.send_signal(signal.SIGSTOP)  # it takes nothing: the publisher's history overflows
+    try:
+        for text in texts:
+            shallow.publish(String(data=text))
+        spin_for(pipeline, 1.0)
+    finally:
+        grounder.process.send_signal(signal.SIGCONT)
+
+    def accounted() -> tuple[int, int]:
+        log = grounder.log.read_text()
+        answered = len(re.findall(r"#\d+ '~{6} [^']*': bad_expression", log))
+        lost = sum(int(m) for m in re.findall(r"(\d+) expression\(s\) on /snare/expression were lost", log))
+        return answered, lost
+    pipeline.spin_until(lambda: sum(accounted()) >= len(texts), 120, "every message answered or counted lost")
+    spin_for(pipeline, 1.0)
+    answered, lost = accounted()
+    assert answered + lost == len(texts) and lost > 0, (answered, lost)
