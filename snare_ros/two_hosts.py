@@ -9,13 +9,13 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from snare_ros.launcher import ProcessGroup, node_env
-from snare_ros.netns import VethLink
+from snare_ros.netns import Link
 
-ROBOT_NODES = ("sim", "segmenter")
-WORKSTATION_NODES = ("grounder",)
 # Discovery beyond localhost (the Jazzy default range): multicast to the hosts of the subnet.
 ACROSS_HOSTS = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
 # The grounder takes raw colour frames only to draw its debug image; remapped away, they stay on the robot.
@@ -31,19 +31,21 @@ def start_workstation(group: ProcessGroup, grounder_params: dict, remote: bool) 
     group.start("grounder", grounder_params, remaps=ROBOT_FRAMES_STAY if remote else None)
 
 
-def host_group(link: VethLink, host: str, log_dir: Path | None) -> ProcessGroup:
+def host_group(link: Link, host: str, log_dir: Path | None) -> ProcessGroup:
     """Node processes run on one side of the link, discovering across it."""
     return ProcessGroup(log_dir, prefix=link.prefix(host), env=dict(ACROSS_HOSTS))
 
 
-def ask(link: VethLink, expressions: list[str], scene: str | None = None, timeout: float = 180.0) -> tuple[list, dict]:
-    """Run snare_ros.ask on the robot side: its answers (dicts) and its closing count of all answers."""
+def ask(link: Link, expressions: list[str], scene: str | None = None) -> Iterator[dict]:
+    """Run snare_ros.ask on the robot side; yield its answers (dicts) as they come, then its closing count."""
     cmd = [*link.prefix("robot"), sys.executable, "-m", "snare_ros.ask", *expressions]
     if scene:
         cmd += ["--scene", scene]
-    done = subprocess.run(cmd, env={**node_env(), **ACROSS_HOSTS}, capture_output=True, text=True,
-                          timeout=timeout * (len(expressions) + 1))
-    if done.returncode != 0:
-        raise RuntimeError(f"snare_ros.ask exited {done.returncode}: {done.stderr[-3000:]}")
-    lines = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
-    return lines[:-1], lines[-1]
+    with tempfile.TemporaryFile("w+") as errors, subprocess.Popen(
+            cmd, env={**node_env(), **ACROSS_HOSTS}, stdout=subprocess.PIPE, stderr=errors, text=True) as proc:
+        for line in proc.stdout:
+            if line.startswith("{"):
+                yield json.loads(line)
+        if proc.wait() != 0:
+            errors.seek(0)
+            raise RuntimeError(f"snare_ros.ask exited {proc.returncode}: {errors.read()[-3000:]}")

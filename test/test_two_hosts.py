@@ -1,14 +1,15 @@
 """The pipeline over a network link: sim and segmenter in one network namespace, the grounder in another,
-joined by a veth pair (root only; skipped elsewhere). The asking client runs on the robot side, so its
-expressions and every answer cross the link as well as the segmented views, the arm's action and the
-grounder's parameter queries."""
+joined by a veth pair (root only; skipped elsewhere), plain and shaped (50 ms each way, 0.01% of packets
+lost each way: netem, or snare_ros.netns's relay where the kernel has no netem). The asking client runs on the robot
+side, so its expressions and every answer cross the link as well as the segmented views, the arm's action
+and the grounder's parameter queries."""
 
 import os
 
 import pytest
 
 from snare_ros.launcher import config_dir
-from snare_ros.netns import NamespaceError, VethLink, unavailable_reason
+from snare_ros.netns import NamespaceError, VethLink, shaped_link, unavailable_reason
 from snare_ros.two_hosts import ask, host_group, start_robot, start_workstation
 
 REASON = unavailable_reason()
@@ -17,13 +18,14 @@ pytestmark = pytest.mark.skipif(REASON is not None, reason=f"two hosts need netw
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 EXPECTED = {"the red box": "red_box", "the blue can": "blue_can"}
 OK_OR_UNSURE = (0, 1)
+DELAY_MS, LOSS_PERCENT = 50, 0.01  # 1% loses every ~1 MB segmented view: see README, Two hosts
 
 
-@pytest.fixture(scope="module")
-def two_hosts(tmp_path_factory):
-    link = VethLink(f"snare{os.getpid()}")
+@pytest.fixture(scope="module", params=["plain", "shaped"])
+def two_hosts(request, tmp_path_factory):
+    tag = f"snare{os.getpid()}"
     try:
-        link.create()
+        link = VethLink(tag).create() if request.param == "plain" else shaped_link(tag, DELAY_MS, LOSS_PERCENT)
     except NamespaceError as err:
         pytest.skip(f"cannot make network namespaces here: {err}")
     logs = tmp_path_factory.mktemp("logs")
@@ -48,11 +50,11 @@ def check_answers(answers: list[dict], closing: dict, asked: list[str]) -> None:
         assert answer["num_views"] == 2
 
 
-def test_the_grounder_on_the_other_host_answers_through_the_link(two_hosts):
+def test_the_grounder_on_the_other_host_answers_every_request_once_through_the_link(two_hosts):
     link, robot, workstation = two_hosts
     before = link.bytes_crossed()
-    asked = ["the red box", "the blue can"]
-    answers, closing = ask(link, asked, scene=TWO_BLOCKS)
+    asked = ["the red box", "the blue can", "the blue can", "the red box"]
+    *answers, closing = ask(link, asked, scene=TWO_BLOCKS)
     check_answers(answers, closing, asked)
     assert link.bytes_crossed() - before > 1_000_000  # the segmented views crossed (each is ~1 MB)
     assert robot.poll_failed() is None and workstation.poll_failed() is None
