@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
-from rclpy.action import ActionClient, ActionServer, CancelResponse
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -118,12 +118,14 @@ class GrounderNode(Node):
         self.arm = ActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
         self.arm_params = self.create_client(GetParameters, "/arm/get_parameters", callback_group=group)
         self.ids = request_ids(time.time_ns())
-        self.taking = threading.Lock()  # one id order = one queue order, whichever callback takes a request
+        self.taking = threading.RLock()  # one id order = one queue order, whichever callback takes a request
         self.unanswered = 0
         self.requests: queue.Queue[Request | None] = queue.Queue()
         self.stopping = threading.Event()
         self.ground_server = ActionServer(self, Ground, "/snare/ground", execute_callback=self.execute_goal,
                                           handle_accepted_callback=self.on_goal,
+                                          goal_callback=lambda _goal: GoalResponse.REJECT if self.stopping.is_set()
+                                          else GoalResponse.ACCEPT,
                                           cancel_callback=lambda _goal: CancelResponse.ACCEPT,
                                           # Goals are taken one at a time, in arrival order (execute_goal runs
                                           # as an executor task outside this group).
@@ -200,8 +202,12 @@ class GrounderNode(Node):
     def take(self, text: str, settings: dict | None = None, goal: ServerGoalHandle | None = None) -> int:
         """Queue a request; how many requests are ahead of it (the one being answered included)."""
         with self.taking:
-            self.requests.put(Request(next(self.ids), text, settings or {}, goal))
+            request = Request(next(self.ids), text, settings or {}, goal)
             self.unanswered += 1
+            if self.stopping.is_set() and goal is None:  # after the worker's last request: answer here
+                self.deliver(request, self.answer(request))
+            else:
+                self.requests.put(request)
             return self.unanswered - 1
 
     # The worker: one request at a time; nothing a request does can end the loop.
