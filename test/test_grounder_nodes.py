@@ -209,6 +209,18 @@ def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline):
         [(r.request_id, r.status, r.message) for r in results if r.status > Result.STATUS_UNSURE]
 
 
+@pytest.mark.parametrize("name,value", [
+    ("num_views", 0), ("num_views", "two"), ("view_policy", "greedy"), ("confidence_threshold", 2.0),
+    ("view_timeout", -1.0), ("move_timeout", float("nan")), ("checkpoint", "/etc/passwd"), ("model", "match"),
+    ("seed", 3), ("max_expression_chars", 0),
+])
+def test_bad_run_time_parameters_are_refused_and_the_grounder_keeps_answering(pipeline, name, value):
+    with pytest.raises(ValueError, match="refused"):
+        pipeline.set_parameters("grounder", **{name: value})
+    (after,) = ask(pipeline, "!?")
+    assert after.status == Result.STATUS_BAD_EXPRESSION
+
+
 def test_bad_grounder_parameters_and_checkpoints_stop_start_up_with_a_message(tmp_path):
     import subprocess
     import sys
