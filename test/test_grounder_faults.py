@@ -54,13 +54,13 @@ def reset_answers(client: PipelineClient) -> bool:
     return True
 
 
-def test_a_parameter_change_then_an_arm_stalled_for_6_s_leaves_every_request_answered(client, processes):
+def test_a_parameter_change_while_the_arm_is_stalled_for_6_s_leaves_every_request_answered(client, processes):
     """Issue 13, failure 1: the vantage table's re-read timed out outside the request and killed the worker."""
     truth = client.load_scene(TWO_BLOCKS)
-    client.set_parameters("grounder", confidence_threshold=0.55)
     sim = process(processes, "sim")
     sim.send_signal(signal.SIGSTOP)
     try:
+        client.set_parameters("grounder", confidence_threshold=0.55)  # while the arm is stalled
         (stalled,) = client.send("the red box")
         pending = stalled.get_result_async()
         spin_for(client, 6.0)
