@@ -109,6 +109,7 @@ class SimWorld:
         self.scene = Scene()
         self._trajectory: list[np.ndarray] = []
         self.stopped_at = 0.0  # system-clock time the last motion ended: frames after it show where it went
+        self.stopped_sim_time = 0.0
 
     def close(self) -> None:
         with self.lock:
@@ -158,7 +159,7 @@ class SimWorld:
                 if self._trajectory:
                     self.panda.command(self._trajectory.pop(0))
                     if not self._trajectory:
-                        self.stopped_at = time.time()
+                        self.stopped_at, self.stopped_sim_time = time.time(), self.sim_time + 1.0 / PHYSICS_HZ
                 p.stepSimulation(physicsClientId=self.client)
                 self.sim_time += 1.0 / PHYSICS_HZ
 

@@ -102,7 +102,7 @@ class ArmNode(Node):
             return result
         begun = self.world.sim_time
         outcome = self.follow(waypoints, self.world.camera_pose, target, goal_handle)
-        result.motion_seconds = self.world.sim_time - begun
+        result.motion_seconds = max(0.0, self.world.stopped_sim_time - begun)  # not the wait for this thread
         result.settled = to_stamp(self.world.stopped_at)
         result.camera_pose = pose_to_msg(self.world.camera_pose())
         result.position_error, result.orientation_error = self.world.camera_pose().distance_to(target)
