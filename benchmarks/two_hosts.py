@@ -1,12 +1,12 @@
 """Two hosts against one: per-request wall time and the bytes that cross the link.
 
-    sudo .venv/bin/python benchmarks/two_hosts.py [--requests 8] [--seed 0] [--delay-ms 50] [--loss-percent 1]
+    sudo .venv/bin/python benchmarks/two_hosts.py [--requests 8] [--seed 0] [--delay-ms 50] [--loss-percent 0.01]
 
 Network namespaces stand in for the hosts (root only; snare_ros.netns). The same seeded expressions about
 the two-blocks scene are asked from the robot side, one at a time, with the grounder first on the robot's
 side (one host: shared memory between all nodes), then on the workstation's side of a veth pair (two hosts:
-UDP), then across a shaped link (netem, or the netns relay where the kernel has no netem; then also the
-relay unshaped, its own baseline). Every set-up starts fresh and answers one warm-up request first.
+UDP), then across a shaped link (snare_ros.netns's relay: this machine's kernel has no netem), and across
+the relay unshaped, its own baseline. Every set-up starts fresh and answers one warm-up request first.
 Overhead is the paired mean wall-time difference over the one-host mean, with a 95% t-interval. Bytes are
 the link's counters (both directions) over the timed requests. The last line of stdout is the JSON.
 """
@@ -24,7 +24,7 @@ import numpy as np
 from scipy import stats
 
 from snare_ros.launcher import config_dir
-from snare_ros.netns import Link, RelayLink, VethLink, shaped_link
+from snare_ros.netns import Link, RelayLink, VethLink
 from snare_ros.two_hosts import ask, host_group, start_robot, start_workstation
 
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
@@ -58,10 +58,10 @@ def overhead(base: dict, other: dict) -> dict:
     """Paired wall-time difference per request, as a share of the baseline's mean, with a 95% t-interval."""
     a, b = np.array(base["wall_s"]), np.array(other["wall_s"])
     d = b - a
-    half = stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
-    mean = a.mean()
-    return {"overhead": round(d.mean() / mean, 4),
-            "overhead_ci95": [round((d.mean() - half) / mean, 4), round((d.mean() + half) / mean, 4)]}
+    half = float(stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan")
+    mean, diff = float(a.mean()), float(d.mean())
+    return {"overhead": round(diff / mean, 4),
+            "overhead_ci95": [round((diff - half) / mean, 4), round((diff + half) / mean, 4)]}
 
 
 def summary(setup: dict) -> dict:
@@ -74,7 +74,7 @@ def main() -> None:
     parser.add_argument("--requests", type=int, default=8, help="timed requests per set-up (the size)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--delay-ms", type=float, default=50.0, help="shaped link: delay each way")
-    parser.add_argument("--loss-percent", type=float, default=1.0, help="shaped link: packet loss each way")
+    parser.add_argument("--loss-percent", type=float, default=0.01, help="shaped link: packet loss each way")
     parser.add_argument("--log-dir", type=Path, default=Path("outputs/two_hosts"))
     args = parser.parse_args()
     rng = random.Random(args.seed)
@@ -84,22 +84,15 @@ def main() -> None:
     with VethLink(tag) as veth:
         results["one_host"] = run_setup(veth, False, requests, args.log_dir / "one_host")
         results["two_hosts"] = run_setup(veth, True, requests, args.log_dir / "two_hosts")
-    shaped = shaped_link(tag, args.delay_ms, args.loss_percent)
-    try:
+    with RelayLink(tag) as relay:
+        results["two_hosts_relay_unshaped"] = run_setup(relay, True, requests, args.log_dir / "relay_unshaped")
+    with RelayLink(tag, args.delay_ms, args.loss_percent) as shaped:
         results["two_hosts_shaped"] = run_setup(shaped, True, requests, args.log_dir / "two_hosts_shaped")
-    finally:
-        shaped.close()
-    if isinstance(shaped, RelayLink):
-        with RelayLink(tag) as relay:
-            results["two_hosts_relay_unshaped"] = run_setup(relay, True, requests, args.log_dir / "relay_unshaped")
     figures = {"requests": args.requests, "seed": args.seed, "delay_ms_each_way": args.delay_ms,
                "loss_percent_each_way": args.loss_percent,
-               "shaped_by": "relay" if isinstance(shaped, RelayLink) else "netem",
                "two_hosts_vs_one": overhead(results["one_host"], results["two_hosts"]),
-               "shaped_vs_one": overhead(results["one_host"], results["two_hosts_shaped"])}
-    if "two_hosts_relay_unshaped" in results:
-        figures["shaped_vs_relay_unshaped"] = overhead(results["two_hosts_relay_unshaped"],
-                                                       results["two_hosts_shaped"])
+               "shaped_vs_one": overhead(results["one_host"], results["two_hosts_shaped"]),
+               "shaped_vs_relay_unshaped": overhead(results["two_hosts_relay_unshaped"], results["two_hosts_shaped"])}
     figures["goal_two_hosts_overhead_below_10_percent"] = figures["two_hosts_vs_one"]["overhead"] < 0.10
     figures.update({name: summary(setup) for name, setup in results.items()})
     print(json.dumps(figures))

@@ -1,6 +1,7 @@
-"""Ask the running pipeline from a shell (the ros2 command line is not on PyPI): load a scene, publish
-expressions one at a time and print each answer as a JSON line, with the ground-truth object nearest to
-the choice when the sim is running. The last line counts the answers, so a duplicate shows.
+"""Ask the running pipeline from a shell (the ros2 command line is not on PyPI): load a scene, send
+expressions one at a time (the /snare/ground action) and print each answer as a JSON line, with the
+ground-truth object nearest to the choice when a scene was loaded. The last line counts every answer
+seen on /snare/referent, so a duplicate shows.
 
     python -m snare_ros.ask --scene config/scenes/two_blocks.json "the red box" "the blue can"
 """

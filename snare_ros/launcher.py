@@ -116,7 +116,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("nodes", nargs="*", metavar="node",
                         help=f"executables to start, of {', '.join(sorted(MODULES))} (default: {' '.join(PIPELINE)})")
     parser.add_argument("--log-dir", type=Path, help="write each node's output to <log-dir>/<node>.log")
+    parser.add_argument("--remap", action="append", default=[], metavar="FROM:=TO",
+                        help="remap a topic in every node started (ROS's -r), e.g. to keep a topic off a network")
     args = parser.parse_args(argv)
+    if any(":=" not in r for r in args.remap):
+        parser.error(f"--remap takes FROM:=TO, got {', '.join(r for r in args.remap if ':=' not in r)}")
+    args.remap = dict(r.split(":=", 1) for r in args.remap)
     unknown = [name for name in args.nodes if name not in MODULES]
     if unknown:
         parser.error(f"unknown node {', '.join(unknown)} (choose from {', '.join(sorted(MODULES))})")
@@ -131,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(sig, lambda *_: stop.update(now=True))
     with ProcessGroup(args.log_dir) as group:
         for name in args.nodes:
-            group.start(name)
+            group.start(name, remaps=args.remap)
         while not stop["now"]:
             failed = group.poll_failed()
             if failed is not None:

@@ -2,9 +2,10 @@
 
 Each namespace has its own interfaces and loopback, so DDS traffic between processes in the two crosses
 the link as it would cross a network between the robot's computer and a workstation; the link's byte
-counters say how much crossed. The link is a veth pair, shaped with netem where the kernel has it, or a
-pair of TUN devices joined by a relay process that delays and drops packets itself, for kernels built
-without netem. The two-host test and benchmark use it.
+counters say how much crossed. The link is a veth pair (a cable), or a pair of TUN devices joined by a
+relay process that delays and drops packets, and can keep multicast off the link: netem's job, which
+this machine's kernel is built without, plus a network without multicast. The two-host test and
+benchmark use it.
 """
 
 from __future__ import annotations
@@ -121,20 +122,15 @@ class VethLink(Link):
                 _run("ip", "link", "delete", self.interfaces["robot"])
             raise
 
-    def shape(self, delay_ms: float, loss_percent: float) -> None:
-        """netem on both ends: each direction delayed by delay_ms and losing loss_percent of its packets."""
-        for host in HOSTS:
-            _run("tc", "-n", self.namespaces[host], "qdisc", "replace", "dev", self.interfaces[host], "root",
-                 "netem", "delay", f"{delay_ms:g}ms", "loss", f"{loss_percent:g}%")
-
 
 @dataclass
 class RelayLink(Link):
     """Two TUN devices joined by a relay process (this module's main) that delays every packet by delay_ms
-    and drops loss_percent of them, each direction: netem's job, for kernels without netem."""
+    and drops loss_percent of them, each direction, and every multicast packet unless multicast."""
 
     delay_ms: float = 0.0
     loss_percent: float = 0.0
+    multicast: bool = True
     seed: int = 0
 
     def join(self) -> None:
@@ -146,7 +142,8 @@ class RelayLink(Link):
         ends = [x for host in HOSTS for x in (self.namespaces[host], self.interfaces[host])]
         self.relay = subprocess.Popen(
             [sys.executable, "-m", "snare_ros.netns", *ends, "--delay-ms", str(self.delay_ms),
-             "--loss-percent", str(self.loss_percent), "--seed", str(self.seed)],
+             "--loss-percent", str(self.loss_percent), "--seed", str(self.seed),
+             *([] if self.multicast else ["--no-multicast"])],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         if self.relay.stdout.readline().strip() != "ready":
             raise NamespaceError(f"the link relay did not start: {self.relay.stderr.read()[-2000:]}")
@@ -157,17 +154,6 @@ class RelayLink(Link):
             relay.stdin.close()  # the relay's signal to stop
             relay.wait(10)
         super().close()
-
-
-def shaped_link(tag: str, delay_ms: float, loss_percent: float) -> Link:
-    """Two namespaces over a link with that delay and loss each way: netem on a veth pair, else the relay."""
-    veth = VethLink(tag).create()
-    try:
-        veth.shape(delay_ms, loss_percent)
-        return veth
-    except NamespaceError:  # e.g. "Specified qdisc kind is unknown": a kernel without sch_netem
-        veth.close()
-    return RelayLink(tag, delay_ms, loss_percent).create()
 
 
 def _open_tun(namespace: str, interface: str) -> int:
@@ -183,9 +169,15 @@ def _open_tun(namespace: str, interface: str) -> int:
     return tun
 
 
-def relay(ends: tuple[int, int], delay_s: float, loss: float, rng: random.Random, parent: int) -> None:
-    """Carry packets between two TUN devices, each delayed by delay_s, a share `loss` dropped, until the
-    parent closes its end of the pipe `parent` (so a relay never outlives whoever made the link)."""
+def is_multicast(packet: bytes) -> bool:
+    """An IPv4 packet to 224.0.0.0/4."""
+    return len(packet) >= 20 and packet[0] >> 4 == 4 and 224 <= packet[16] <= 239
+
+
+def relay(ends: tuple[int, int], delay_s: float, loss: float, multicast: bool, rng: random.Random,
+          parent: int) -> None:
+    """Carry packets between two TUN devices, each delayed by delay_s, a share `loss` dropped (and multicast
+    ones unless multicast), until the parent closes the pipe `parent`: a relay never outlives its link."""
     other = {ends[0]: ends[1], ends[1]: ends[0]}
     queues: dict[int, deque] = {fd: deque() for fd in ends}  # per output: (due, packet), in due order
     while True:
@@ -207,7 +199,7 @@ def relay(ends: tuple[int, int], delay_s: float, loss: float, rng: random.Random
                     packet = os.read(fd, 65536)
                 except BlockingIOError:
                     break
-                if rng.random() >= loss:
+                if rng.random() >= loss and (multicast or not is_multicast(packet)):
                     queues[other[fd]].append((due, packet))
 
 
@@ -219,11 +211,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("interface_b")
     parser.add_argument("--delay-ms", type=float, default=0.0)
     parser.add_argument("--loss-percent", type=float, default=0.0)
+    parser.add_argument("--no-multicast", action="store_true", help="drop multicast packets")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     ends = (_open_tun(args.namespace_a, args.interface_a), _open_tun(args.namespace_b, args.interface_b))
     print("ready", flush=True)
-    relay(ends, args.delay_ms / 1000, args.loss_percent / 100, random.Random(args.seed), sys.stdin.fileno())
+    relay(ends, args.delay_ms / 1000, args.loss_percent / 100, not args.no_multicast, random.Random(args.seed),
+          sys.stdin.fileno())
     return 0
 
 
