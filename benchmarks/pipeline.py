@@ -33,16 +33,13 @@ from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.models import load_grounding_model
 from snare_ros.probe import PipelineClient
 from snare_ros.referent import ReferentSelector, SelectorConfig
-from snare_ros.ros_io import stamp_seconds
+from snare_ros.ros_io import stamp_seconds, timings_of
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene
 from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
 from snare_ros.timing import STAGES, Timings
 
 PREGRASP_HEIGHT = 0.12  # config/sim.yaml's arm pregrasp_height
-RESULT_STAGES = {"arm_wait": "arm_wait_time", "frame_wait": "frame_wait_time", "rendering": "render_time",
-                 "transport": "transport_time", "segmentation": "segmentation_time", "encoding": "encoding_time",
-                 "head": "head_time"}
 
 
 def plan_requests(dataset: Path, count: int, seed: int, folder: Path) -> list[tuple[Path, str]]:
@@ -103,9 +100,8 @@ def through_ros(client: PipelineClient, requests: list[tuple[Path, str]]) -> lis
         start = time.time()
         (result,) = client.ask(expression, timeout=180)
         returned = time.time()
-        timings = Timings(motion=result.motion_time - result.arm_wait_time, motion_sim_s=result.motion_sim_time,
-                          publication=returned - stamp_seconds(result.header.stamp) + result.publication_time,
-                          **{k: getattr(result, f) for k, f in RESULT_STAGES.items()})
+        timings = timings_of(result)
+        timings.publication += returned - stamp_seconds(result.header.stamp)  # and its way to this process
         wall = returned - start
         rows.append({"wall": wall, **stage_row(timings), "chosen": result.chosen_id, "status": result.status,
                      "unaccounted": wall - sum(getattr(timings, s) for s in STAGES)})

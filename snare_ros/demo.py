@@ -23,7 +23,7 @@ from snare_ros.dataset.snare_format import Record, load_records
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.referent import Status
-from snare_ros.ros_io import image_to_numpy
+from snare_ros.ros_io import image_to_numpy, timings_of
 from snare_ros.sim.scene import Scene, SceneObject
 
 LAYOUTS = {2: ((0.5, -0.085), (0.5, 0.085)), 3: ((0.44, -0.09), (0.44, 0.09), (0.58, 0.0))}
@@ -106,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{'right' if correct else 'WRONG (' + referent + ')':24} p={confidence:.2f} "
                       f"views={result.num_views} {time.monotonic() - start:5.1f} s  [{Status(result.status).name}]",
                       flush=True)
+                print(f"         {timings_of(result).describe()}", flush=True)
                 client.spin_until(lambda shown=shown: len(client.debug) > shown, 10, "the debug image")
                 image = cv2.cvtColor(image_to_numpy(client.debug[-1]), cv2.COLOR_RGB2BGR)
                 cv2.imwrite(str(args.out / f"debug_{k}_{j}.png"), image)

@@ -10,6 +10,7 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.geometry import Pose
+from snare_ros.timing import Timings
 
 ENCODINGS = {"rgb8": (np.uint8, 3), "mono8": (np.uint8, 1), "32FC1": (np.float32, 1), "32SC1": (np.int32, 1)}
 
@@ -93,3 +94,12 @@ def to_stamp(t: float) -> Time:
     """A builtin_interfaces/Time of t seconds since the epoch."""
     ns = int(t * 1e9)
     return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+
+def timings_of(result) -> Timings:
+    """A snare_msgs/GroundingResult's breakdown (its motion_time includes the waits for the arm)."""
+    return Timings(arm_wait=result.arm_wait_time, motion=result.motion_time - result.arm_wait_time,
+                   motion_sim_s=result.motion_sim_time, frame_wait=result.frame_wait_time,
+                   rendering=result.render_time, transport=result.transport_time,
+                   segmentation=result.segmentation_time, encoding=result.encoding_time, head=result.head_time,
+                   publication=result.publication_time)

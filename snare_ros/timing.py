@@ -29,6 +29,13 @@ class Timings:
     def plus(self, other: Timings) -> Timings:
         return Timings(**{f.name: getattr(self, f.name) + getattr(other, f.name) for f in fields(Timings)})
 
+    def describe(self) -> str:
+        """One line for people: where the time went."""
+        return (f"motion {self.motion:.1f} s ({self.motion_sim_s:.1f} sim s), waiting for the arm {self.arm_wait:.2f}, "
+                f"frames {self.frame_wait:.2f} + render {self.rendering:.2f} + transport {self.transport:.2f}, "
+                f"segmentation {self.segmentation:.2f}, encoding {self.encoding:.2f}, head {self.head:.3f}, "
+                f"publication {self.publication:.3f}")
+
     @property
     def compute(self) -> float:
         """Rendering, segmentation and the model: the work a request needs besides moving the arm."""

@@ -61,3 +61,18 @@ def test_the_sim_clock_does_not_catch_up_longer_stalls(sim_node):
     sim_node.last_tick = time.monotonic() - 5.0
     sim_node.tick()
     assert sim_node.world.sim_time - start == pytest.approx(MAX_LAG_S * sim_node.real_time_factor, abs=0.05)
+
+
+def test_a_result_message_gives_its_breakdown_and_a_line_for_people():
+    from snare_msgs.msg import GroundingResult
+
+    from snare_ros.ros_io import timings_of
+
+    result = GroundingResult(motion_time=3.0, arm_wait_time=0.5, motion_sim_time=2.4, frame_wait_time=0.1,
+                             render_time=0.12, transport_time=0.02, segmentation_time=0.2, encoding_time=0.05,
+                             head_time=0.004, publication_time=0.001)
+    timings = timings_of(result)
+    assert timings.motion == pytest.approx(2.5) and timings.arm_wait == pytest.approx(0.5)
+    assert timings.compute == pytest.approx(0.374, abs=1e-6)
+    line = timings.describe()
+    assert "motion 2.5 s (2.4 sim s)" in line and "waiting for the arm 0.50" in line and "head 0.004" in line
