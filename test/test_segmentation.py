@@ -100,6 +100,14 @@ def grid_points(shape, height):
     return np.stack([xs, ys, height], axis=-1)
 
 
+def standing(candidate):
+    """Heights of things standing on the table seen from the side: 8 cm at candidate's top row, 4 mm at its bottom."""
+    rows = np.flatnonzero(candidate.any(axis=1))
+    heights = np.zeros(candidate.shape[0], np.float32)
+    heights[rows[0]:rows[-1] + 1] = np.linspace(0.08, 0.004, rows[-1] + 1 - rows[0])
+    return np.where(candidate, heights[:, None], 0.0).astype(np.float32)
+
+
 def flat_scene(colour_right, depth_right):
     """Two 40x40 squares side by side on a 100x120 image, at depth 0.5 (left) and depth_right."""
     depth = np.full((100, 120), 0.6, np.float32)
@@ -119,7 +127,7 @@ def flat_scene(colour_right, depth_right):
 ])
 def test_touching_objects_split_where_depth_or_colour_allows(colour, depth, count):
     candidate, depth_image, rgb = flat_scene(colour, depth)
-    height = np.where(candidate, 0.004, 0.0).astype(np.float32)  # both stand on the table
+    height = standing(candidate)
     masks = split_instances(candidate, depth_image, rgb, grid_points(candidate.shape, height), height, SplitConfig())
     assert len(masks) == count
     assert sum(int(m.sum()) for m in masks) == int(candidate.sum())
@@ -150,9 +158,32 @@ def test_a_part_held_from_below_joins_its_support():
 def test_a_patch_inside_one_region_joins_it():
     candidate, depth, rgb = flat_scene((200, 30, 30), 0.5)  # one red object with a blue label on it
     rgb[45:55, 70:85] = (30, 30, 200)
-    height = np.where(candidate, 0.004, 0.0).astype(np.float32)
+    height = standing(candidate)
     masks = split_instances(candidate, depth, rgb, grid_points(candidate.shape, height), height, SplitConfig())
     assert len(masks) == 1
+
+
+def test_a_flat_part_on_the_table_joins_what_it_touches():
+    candidate, depth, rgb = flat_scene((30, 30, 200), 0.5)  # a red handle 8 mm high, a blue blade 3-5 mm
+    height = np.where(candidate, 0.008, 0.0).astype(np.float32)
+    height[30:70, 60:100] = np.linspace(0.003, 0.005, 40)[None, :]
+    masks = split_instances(candidate, depth, rgb, grid_points(candidate.shape, height), height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+
+
+def test_a_thin_part_off_the_table_joins_the_body_it_hangs_from_across_a_depth_jump():
+    candidate, depth, rgb = flat_scene((30, 30, 200), 0.5)  # a red body, and a blue handle 2 mm beside it
+    candidate[:, 60:] = False
+    candidate[35:55, 62:68] = True
+    depth[35:55, 62:68] = 0.45
+    rgb[35:55, 62:68] = (30, 30, 200)
+    height = standing(candidate)
+    height[35:55, 62:68] = np.linspace(0.06, 0.03, 20)[:, None]
+    points = grid_points(candidate.shape, height)
+    masks = split_instances(candidate, depth, rgb, points, height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+    points[35:55, 62:68, 0] += 0.06  # 6 cm away: another thing, not a handle of this body
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
 
 
 def test_specks_are_dropped():

@@ -108,6 +108,7 @@ class ViewResult:
     visible: int  # objects the view shows with at least min_pixels pixels
     ious: list[float]  # per visible object, 0 where nothing matched it
     centroid_errors: list[float]  # metres, per matched object
+    pieces: list[tuple[str, int]]  # per visible object: its kind and how many detections are mostly it (1 is right)
     seconds: float  # wall time of segmentation and id assignment
     cpu_seconds: float  # process CPU time of the same
 
@@ -121,12 +122,26 @@ class SceneResult:
 
 def evaluate_scene(world: SimWorld, segmenter: Segmenter, scene: Scene, vantages: list[str],
                    tolerance_m: float) -> SceneResult:
-    return evaluate_views(world, segmenter, list(world.load_scene(scene).values()), vantages, tolerance_m)
+    world.load_scene(scene)
+    return evaluate_views(world, segmenter, {world.objects[o.name]: o.shape for o in scene.objects}, vantages,
+                          tolerance_m)
 
 
-def evaluate_views(world: SimWorld, segmenter: Segmenter, bodies: list[int], vantages: list[str],
+def pieces_of(detections: list[np.ndarray], truth: list[TruthObject], segmentation: np.ndarray) -> list[int]:
+    """How many of the detection masks have most of their pixels on each truth object's body."""
+    owners = []
+    for mask in detections:
+        bodies, counts = np.unique(segmentation[mask], return_counts=True)
+        owners.append(bodies[np.argmax(counts)])
+    return [sum(owner == t.body for owner in owners) for t in truth]
+
+
+def evaluate_views(world: SimWorld, segmenter: Segmenter, bodies: dict[int, str], vantages: list[str],
                    tolerance_m: float) -> SceneResult:
-    """Segment the world from each vantage in turn, as the node does, and compare bodies with pybullet's truth."""
+    """Segment the world from each vantage in turn, as the node does, and compare with pybullet's truth.
+
+    bodies maps each object's body id to its kind (a shape or a SimSNARE category).
+    """
     tracker = ObjectTracker(tolerance_m)
     intrinsics = world.config.camera.matrix
     first_ids: dict[int, int] = {}
@@ -139,7 +154,7 @@ def evaluate_views(world: SimWorld, segmenter: Segmenter, bodies: list[int], van
         detections = segmenter.segment(frame.rgb, frame.depth, intrinsics, frame.camera_pose).detections
         ids = tracker.assign([d.anchor for d in detections])
         seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
-        truth = visible_truth(frame, intrinsics, bodies, segmenter.config.split.min_pixels)
+        truth = visible_truth(frame, intrinsics, list(bodies), segmenter.config.split.min_pixels)
         matches = match_masks([d.mask for d in detections], [t.mask for t in truth])
         iou_of = {t: iou for _, t, iou in matches}
         for d, t, _ in matches:
@@ -151,26 +166,30 @@ def evaluate_views(world: SimWorld, segmenter: Segmenter, bodies: list[int], van
                 changed += first_ids[body] != ids[d]
         views.append(ViewResult(vantage, len(detections), len(truth), [iou_of.get(t, 0.0) for t in range(len(truth))],
                                 [float(np.linalg.norm(detections[d].centroid - truth[t].centroid))
-                                 for d, t, _ in matches], seconds, cpu_seconds))
+                                 for d, t, _ in matches],
+                                list(zip([bodies[t.body] for t in truth],
+                                         pieces_of([d.mask for d in detections], truth, frame.segmentation),
+                                         strict=True)),
+                                seconds, cpu_seconds))
     return SceneResult(views, same, changed)
 
 
-def place_procedural(world: SimWorld, rng: np.random.Generator, count: int) -> list[int]:
-    """count SimSNARE procedural objects of random categories, apart, settled; their body ids."""
-    from snare_ros.sim.objects.categories import CATEGORIES, build_object
+def place_procedural(world: SimWorld, rng: np.random.Generator, models: list) -> dict[int, str]:
+    """SimSNARE procedural objects (ObjectModels) at random, apart, settled; body id -> category."""
     from snare_ros.sim.objects.spawn import spawn_object
 
     world.clear_scene()
-    categories = sorted(CATEGORIES)
     placed: list[tuple[float, float, float]] = []
-    while len(placed) < count:
-        model = build_object(categories[int(rng.integers(len(categories)))], int(rng.integers(100_000)))
+    kinds = {}
+    while len(placed) < len(models):
+        model = models[len(placed)]
         low, high = model.bounds
         radius = float(np.hypot(*(high[:2] - low[:2])) / 2)
         x, y = rng.uniform(AREA_X[0] - 0.04, AREA_X[1] + 0.04), rng.uniform(AREA_Y[0] - 0.06, AREA_Y[1] + 0.06)
         if all(np.hypot(x - px, y - py) >= radius + pr + GAP_M for px, py, pr in placed):
             body = spawn_object(world.client, model, (float(x), float(y)), float(rng.uniform(-np.pi, np.pi)))
             world.objects[f"{model.object_id}_{len(placed)}"] = body
+            kinds[body] = model.category
             placed.append((float(x), float(y), radius))
     world.step(120)
-    return list(world.objects.values())
+    return kinds

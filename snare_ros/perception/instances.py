@@ -15,11 +15,16 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 # The four neighbour offsets (dy, dx) used to compare a pixel with its neighbours.
 NEIGHBOURS = ((0, 1), (1, 0), (0, -1), (-1, 0))
 # Added to r + g + b before normalising so that near-black pixels do not make noisy chromaticity.
 DARK_DAMPING = 10.0
+# Every how many pixels (in x and y) the 3D gaps between regions are measured.
+GAP_STRIDE = 2
+# A sphere fit with a larger radius is a nearly flat patch, not a ball.
+MAX_BALL_RADIUS_M = 0.15
 
 
 @dataclass(frozen=True)
@@ -33,7 +38,23 @@ class SplitConfig:
     support_ratio: float = 0.35
     min_contact_px: int = 5  # neighbour pairs without a depth jump that join such a region to another
     min_support_overlap: float = 0.5  # footprint overlap (share of the smaller) that joins such a region
-    enclosed_share: float = 0.6  # a region with this share of its border smooth against one other is a patch on it
+    hold_reach_m: float = 0.05  # a raised region narrower than hold_max_width_m is held by the nearest region
+    hold_max_width_m: float = 0.02  # this close in 3D (a handle)
+    pole_width_m: float = 0.015  # a region on the table narrower than this is a leg or post of what it touches
+    pole_reach_m: float = 0.005  # in 3D
+    behind_share: float = 0.2  # of its border hidden behind another region: a raised region seen behind it stays apart
+    ball_fit_ratio: float = 0.1  # sphere fit residual (share of the radius) of a ball, which stands though raised
+    flat_part_m: float = 0.02  # a region on the table lower than this is a part of what it touches (a blade)
+    # A region on top of another is an object of its own (stacked) when both are this tall, its narrowest
+    # width is this share of its height (no slab: a screen, a chair's back), the other's top face (within
+    # ledge_m of its top) shows around it on this share of its pixel count, and it covers less than
+    # lid_overlap of the larger footprint (a lid covers its jar).
+    stack_min_height_m: float = 0.025
+    stack_min_width_ratio: float = 0.5
+    ledge_m: float = 0.003
+    stack_ledge_share: float = 0.2
+    lid_overlap: float = 0.75
+    enclosed_share: float = 0.5  # a region with this share of its border smooth against one other is a patch on it
     min_pixels: int = 80
 
 
@@ -162,11 +183,11 @@ def _footprints(labels: np.ndarray, count: int, points: np.ndarray) -> np.ndarra
     return np.stack([x0, y0, x1, y1], axis=1)
 
 
-def _overlap(first: np.ndarray, second: np.ndarray) -> float:
-    """Intersection of two (x0, y0, x1, y1) boxes as a share of the smaller: 1 when one stands over the other."""
+def _overlap(first: np.ndarray, second: np.ndarray, which=min) -> float:
+    """Intersection of two (x0, y0, x1, y1) boxes as a share of the smaller (which=max: the larger) box."""
     width = min(first[2], second[2]) - max(first[0], second[0])
     depth = min(first[3], second[3]) - max(first[1], second[1])
-    area = min((b[2] - b[0]) * (b[3] - b[1]) for b in (first, second))
+    area = which((b[2] - b[0]) * (b[3] - b[1]) for b in (first, second))
     return float(max(width, 0) * max(depth, 0) / area) if area > 0 else 0.0
 
 
@@ -179,12 +200,87 @@ def _border_lengths(labels: np.ndarray, count: int) -> np.ndarray:
     return lengths
 
 
-def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
-                      points: np.ndarray, config: SplitConfig) -> np.ndarray:
-    """Relabel so that each region not reaching the table shares the label of what holds it."""
+class NearestRegion:
+    """Which region lies nearest in 3D to a given one. Points are thinned to every GAP_STRIDE-th pixel
+    each way: plenty to find a handle's attachment."""
+
+    def __init__(self, labels: np.ndarray, points: np.ndarray) -> None:
+        grid = (slice(None, None, GAP_STRIDE),) * 2
+        thin_labels, thin_points = labels[grid], points[grid]
+        kept = (thin_labels > 0) & np.isfinite(thin_points).all(axis=-1)
+        self.owner, self.where = thin_labels[kept], thin_points[kept]
+
+    def __call__(self, region: int, eligible: np.ndarray, reach: float) -> int | None:
+        """The eligible label (a boolean per label) nearest to region within reach, or None."""
+        mine, able = self.owner == region, eligible[self.owner] & (self.owner != region)
+        if not mine.any() or not able.any():
+            return None
+        distance, _ = cKDTree(self.where[mine]).query(self.where[able], distance_upper_bound=reach)
+        return int(self.owner[able][np.argmin(distance)]) if np.isfinite(distance).any() else None
+
+
+def _occlusions(labels: np.ndarray, depth: np.ndarray, config: SplitConfig) -> dict[tuple[int, int], int]:
+    """Neighbour pixel pairs where one label hides another across a depth jump, keyed (front, back)."""
+    base = int(labels.max()) + 1
+    codes = []
+    for dy, dx in NEIGHBOURS:
+        other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
+        with np.errstate(invalid="ignore"):
+            behind = (labels > 0) & (other > 0) & (labels != other) & (depth - other_depth > _jump(config, depth))
+        codes.append(other[behind].astype(np.int64) * base + labels[behind])
+    found, counts = np.unique(np.concatenate(codes), return_counts=True)
+    return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
+
+
+def _is_ball(points: np.ndarray, config: SplitConfig) -> bool:
+    """Whether Nx3 (x, y, height) points lie on a sphere resting on the table: a ball shows no bottom."""
+    if len(points) < 10:
+        return False
+    design = np.column_stack([2 * points, np.ones(len(points))])
+    solution = np.linalg.lstsq(design, (points ** 2).sum(axis=1), rcond=None)[0]
+    centre = solution[:3]
+    radius = float(np.sqrt(max(solution[3] + centre @ centre, 0.0)))
+    residual = np.sqrt(np.mean((np.linalg.norm(points - centre, axis=1) - radius) ** 2))
+    return bool(radius <= MAX_BALL_RADIUS_M and residual <= config.ball_fit_ratio * radius
+                and abs(centre[2] - radius) <= config.ball_fit_ratio * radius + config.support_m)
+
+
+def _finite(rows: np.ndarray) -> np.ndarray:
+    return rows[np.isfinite(rows).all(axis=1)]
+
+
+def _narrow_widths(labels: np.ndarray, count: int, points: np.ndarray) -> np.ndarray:
+    """Each label's width in the world's horizontal plane across its narrowest direction (a slab's thickness)."""
+    widths = np.zeros(count)
+    for label in range(1, count):
+        xy = _finite(points[labels == label][:, :2])
+        if len(xy) >= 3:
+            widths[label] = 2 * np.sqrt(3 * max(np.linalg.eigvalsh(np.cov(xy.T))[0], 0.0))
+    return widths
+
+
+def _join_parts(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
+                points: np.ndarray, config: SplitConfig) -> np.ndarray:
+    """Relabel so that the colour regions of one object share a label.
+
+    A region not reaching the table is held by what it touches at its bottom without a depth jump,
+    by the region under its footprint, or by the region nearest in 3D (a handle seen across a depth
+    jump) unless it is a ball or the top of an object seen behind that region. A flat region on the
+    table (a blade, a hammer's head) is part of what it touches without a depth jump; a region mostly
+    surrounded by one other is a patch on it. Two regions that both stand on the table stay apart, and
+    so does a block standing on another with its own footprint (stacked): there colour separates
+    touching objects.
+    """
     lowest, highest = _extremes(height, labels, count)
     unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * np.maximum(highest, 0.0))
     unsupported[0] = False
+    flat = ~unsupported & (highest < config.flat_part_m)
+    flat[0] = False
+    boxes = _footprints(labels, count, points)
+    widths = _narrow_widths(labels, count, points)
+    sizes = np.bincount(labels.ravel(), minlength=count)
+    with np.errstate(invalid="ignore"):
+        ledges = np.bincount(labels[height >= highest[labels] - config.ledge_m], minlength=count)
     parent = list(range(count))
 
     def root(label: int) -> int:
@@ -193,20 +289,52 @@ def _join_unsupported(labels: np.ndarray, count: int, depth: np.ndarray, height:
             label = parent[label]
         return label
 
+    def stacked(top: int, base: int) -> bool:
+        """Whether top is a block of its own standing on base's top face, which shows around it."""
+        tall = highest[top] - highest[base]  # how far it rises above base, its sides seen or not
+        return bool(min(tall, highest[base] - lowest[base]) >= config.stack_min_height_m
+                    and widths[top] >= config.stack_min_width_ratio * tall
+                    and lowest[top] >= highest[base] - config.support_m
+                    and ledges[base] >= config.stack_ledge_share * sizes[top]
+                    and _overlap(boxes[top], boxes[base], max) < config.lid_overlap)
+
+    def hold(part: int, holder: int) -> None:
+        if not stacked(part, holder):
+            parent[root(part)] = root(holder)
+
     border = _border_lengths(labels, count)
     for (a, b), contact in _smooth_contacts(labels, depth, height, config).items():
-        # Held: an unsupported region touching another at its own bottom (a lid, a band, a seat back),
-        # not part way up (the top of an object seen behind another).
-        held = contact.pairs >= config.min_contact_px and (
-            (unsupported[a] and contact.lowest_first <= lowest[a] + config.support_m)
-            or (unsupported[b] and contact.lowest_second <= lowest[b] + config.support_m))
-        if held or contact.pairs >= config.enclosed_share * min(border[a], border[b]):
+        touching = contact.pairs >= config.min_contact_px
+        if contact.pairs >= config.enclosed_share * min(border[a], border[b]) or (touching and (flat[a] or flat[b])):
             parent[root(a)] = root(b)
-    boxes = _footprints(labels, count, points)
+        elif touching and unsupported[a] and contact.lowest_first <= lowest[a] + config.support_m:
+            hold(a, b)
+        elif touching and unsupported[b] and contact.lowest_second <= lowest[b] + config.support_m:
+            hold(b, a)
+    occluded = _occlusions(labels, depth, config)
+    grid = (slice(None, None, GAP_STRIDE),) * 2
+    shape = np.dstack([points[grid][..., :2], height[grid]])
+    nearest = NearestRegion(labels, points)
+    solid = sizes >= config.min_pixels
+    solid[0] = False
+    for region in range(1, count):
+        if lowest[region] > config.support_m:  # raised: hangs from something nearer the table
+            holder = nearest(region, solid & (lowest < lowest[region]), config.hold_reach_m)
+            # Thin (a handle, a spout, a screen), not a ball, nor a top face or the top of an object whose
+            # rest the holder hides.
+            if holder is not None and widths[region] < config.hold_max_width_m \
+                    and highest[region] - lowest[region] > config.ledge_m \
+                    and occluded.get((holder, region), 0) < config.behind_share * border[region] \
+                    and not _is_ball(_finite(shape[labels[grid] == region]), config):
+                hold(region, holder)
+        elif widths[region] < config.pole_width_m and highest[region] >= config.flat_part_m:  # a leg, a post
+            holder = nearest(region, solid, config.pole_reach_m)
+            if holder is not None:
+                parent[root(region)] = root(holder)
     for region in np.flatnonzero(unsupported):
         for other in range(1, count):
             if other != region and _overlap(boxes[region], boxes[other]) >= config.min_support_overlap:
-                parent[root(region)] = root(other)
+                hold(region, other)
     return np.array([root(label) for label in range(count)], np.int32)[labels]
 
 
@@ -224,7 +352,7 @@ def split_instances(candidate: np.ndarray, depth: np.ndarray, rgb: np.ndarray, p
     cut = _cut_pixels(local, depth, chroma, config)
     count, labels = cv2.connectedComponents((local & ~cut).astype(np.uint8), connectivity=4)
     labels = _reattach(labels.astype(np.int32), local & cut, depth, chroma, config)
-    labels = _join_unsupported(labels, count, depth, height[roi], points[roi], config)
+    labels = _join_parts(labels, count, depth, height[roi], points[roi], config)
     sizes = np.bincount(labels.ravel(), minlength=count)
     masks = []
     for label in np.argsort(-sizes):
