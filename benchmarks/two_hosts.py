@@ -7,7 +7,8 @@ the two-blocks scene are asked from the robot side, one at a time, with the grou
 side (one host: shared memory between all nodes), then on the workstation's side of a veth pair (two hosts:
 UDP), then across a shaped link (snare_ros.netns's relay: this machine's kernel has no netem), and across
 the relay unshaped, its own baseline. Every set-up starts fresh and answers one warm-up request first.
-Overhead is the paired mean wall-time difference over the one-host mean, with a 95% t-interval. Bytes are
+Overhead is the paired mean wall-time difference over the one-host mean, with a 95% t-interval, and the
+median paired difference over the one-host median. Bytes are
 the link's counters (both directions) over the timed requests. The last line of stdout is the JSON.
 """
 
@@ -55,13 +56,15 @@ def run_setup(link: Link, remote: bool, requests: list[str], log_dir: Path) -> d
 
 
 def overhead(base: dict, other: dict) -> dict:
-    """Paired wall-time difference per request, as a share of the baseline's mean, with a 95% t-interval."""
+    """Paired wall-time difference per request, as a share of the baseline's mean, with a 95% t-interval;
+    and the median paired difference over the baseline's median (robust to one stalled request)."""
     a, b = np.array(base["wall_s"]), np.array(other["wall_s"])
     d = b - a
     half = float(stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan")
     mean, diff = float(a.mean()), float(d.mean())
     return {"overhead": round(diff / mean, 4),
-            "overhead_ci95": [round((diff - half) / mean, 4), round((diff + half) / mean, 4)]}
+            "overhead_ci95": [round((diff - half) / mean, 4), round((diff + half) / mean, 4)],
+            "median_overhead": round(float(np.median(d) / np.median(a)), 4)}
 
 
 def summary(setup: dict) -> dict:
