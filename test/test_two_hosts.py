@@ -1,13 +1,13 @@
 """The pipeline over a network link: sim and segmenter in one network namespace, the grounder in another,
 joined by a veth pair (root only; skipped elsewhere), and over a shaped link without multicast (50 ms
 each way, 0.01% of packets lost each way, multicast dropped: snare_ros.netns's relay; the hosts name each
-other in ROS_STATIC_PEERS). The asking client runs on the robot
-side, so its expressions and every answer cross the link as well as the segmented views, the arm's action
-and the grounder's parameter queries."""
+other in ROS_STATIC_PEERS). The asking client runs on the robot side, so its requests and every answer
+cross the link as well as the segmented views, the arm's action and the grounder's parameter queries."""
 
 import os
 
 import pytest
+from snare_msgs.msg import GroundingResult as Result
 
 from snare_ros.launcher import config_dir, parse_args
 from snare_ros.netns import NamespaceError, RelayLink, VethLink, unavailable_reason
@@ -17,7 +17,7 @@ REASON = unavailable_reason()
 
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 EXPECTED = {"the red box": "red_box", "the blue can": "blue_can"}
-OK_OR_UNSURE = (0, 1)
+OK_OR_UNSURE = (Result.STATUS_OK, Result.STATUS_UNSURE)
 DELAY_MS, LOSS_PERCENT = 50, 0.01  # 1% loses every ~1 MB segmented view: see README, Two hosts
 
 
