@@ -118,10 +118,15 @@ class SimWorld:
 
     # Scenes
     def load_scene(self, scene: Scene, settle_seconds: float = 0.5) -> LoadedScene:
-        """Replace the objects with scene's; a SceneError, raised before anything changes, refuses it."""
+        """Replace the objects with scene's; a SceneError, raised before anything changes, refuses it.
+
+        The arm goes back to the initial vantage point first: after a pre-grasp its fingers hang over the
+        table, where a new object could spawn inside them and make every later move unreachable.
+        """
         spawners, warnings = check_scene(scene)
         with self.lock:
             self.clear_scene()
+            self.go_home()
             for obj, spawn in zip(scene.objects, spawners, strict=True):
                 self.objects[obj.name] = spawn(self.client)
             self.scene = scene
@@ -136,11 +141,15 @@ class SimWorld:
             self.scene = Scene()
 
     def reset(self) -> None:
-        """Reload the current scene and put the arm at the initial vantage point."""
+        """Reload the current scene, which puts the arm at the initial vantage point."""
+        self.load_scene(self.scene)
+
+    def go_home(self) -> None:
+        """Stop any motion and put the arm at the initial vantage point at once."""
         with self.lock:
-            self.load_scene(self.scene)
-            self.panda.set_joints(self.panda.solve_ik(self.hand_goal(self.vantage_pose("initial")),
-                                                      self.config.tolerance))
+            home = self.panda.solve_ik(self.hand_goal(self.vantage_pose("initial")), self.config.tolerance)
+            self.panda.set_joints(home)
+            self._trajectory = [home]  # the next step ends the motion there, as a move's last waypoint does
 
     def ground_truth(self) -> list[dict]:
         """Name, body id, position and orientation (xyzw) of every object, for tests and benchmarks."""

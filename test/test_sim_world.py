@@ -93,6 +93,20 @@ def test_scene_load_clear_reset_and_ground_truth():
         w.close()
 
 
+def test_a_new_scene_never_spawns_inside_the_gripper_after_a_pregrasp():
+    w = SimWorld()
+    try:
+        w.load_scene(Scene((BOX,)))
+        w.run_motion(w.plan_hand_move(w.pregrasp_pose((BOX.x, BOX.y, 0.05), 0.12)))
+        tall = SceneObject("tall", BOX.x, BOX.y, 0.0, "box", (0.06, 0.06, 0.2), (0.2, 0.8, 0.2))
+        w.load_scene(Scene((tall,)))
+        assert w.camera_pose().distance_to(w.vantage_pose("initial"))[0] < 0.01
+        w.move_camera(w.vantage_pose("left"))
+        assert w.camera_pose().distance_to(w.vantage_pose("left"))[0] < 0.01
+    finally:
+        w.close()
+
+
 def test_scene_json_round_trip_and_bad_objects(tmp_path):
     scene = Scene((BOX, CAN))
     path = tmp_path / "scene.json"
