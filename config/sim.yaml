@@ -14,6 +14,7 @@ camera:
     near: 0.1
     far: 3.0
     publish_segmentation: false  # ground truth for evaluation only
+    stream_while_moving: false   # no frames while the arm moves (the sim shares one CPU-bound process)
 arm:
   ros__parameters:
     initial_vantage: initial

@@ -43,6 +43,9 @@ class CameraNode(Node):
         self.publish_segmentation = declare(
             self, "publish_segmentation", False,
             "Also publish pybullet's body-id segmentation (ground truth, for evaluation only)")
+        self.stream_while_moving = declare(
+            self, "stream_while_moving", False,
+            "Render frames while the arm moves too (for a viewer; slows the simulated arm on a small CPU)")
         self.color_pub = self.create_publisher(Image, "/wrist_camera/color/image_raw", qos.SENSOR)
         self.depth_pub = self.create_publisher(Image, "/wrist_camera/depth/image_raw", qos.SENSOR)
         self.info_pub = self.create_publisher(CameraInfo, "/wrist_camera/color/camera_info", qos.SENSOR)
@@ -60,11 +63,13 @@ class CameraNode(Node):
         self.get_logger().info(f"publishing {self.spec.width}x{self.spec.height} RGB-D at {rate:g} Hz")
 
     def on_parameters(self, params) -> SetParametersResult:
-        """rate_hz changes at run time; the image format is fixed at start-up."""
+        """rate_hz and stream_while_moving change at run time; the image format is fixed at start-up."""
         for param in params:
             if param.name == "rate_hz":
                 self.period = 1.0 / param.value
                 self.wake.set()
+            elif param.name == "stream_while_moving":
+                self.stream_while_moving = param.value
             elif param.name != "use_sim_time":
                 return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
         return SetParametersResult(successful=True)
@@ -72,14 +77,15 @@ class CameraNode(Node):
     def stream(self) -> None:
         """One frame per period; a late frame starts the next period, without a burst to catch up.
 
-        No frames while the arm moves: in the simulator a render takes the physics its CPU (one GIL), the
-        segmenter would spend its own on views nobody asks for, and the first frame after the arm stops
-        would queue behind them; it comes as soon as the arm stops. A real camera streams on its own
-        hardware regardless.
+        By default no frames while the arm moves: in the simulator a render takes the physics its CPU (one
+        GIL), the segmenter would spend its own on views nobody asks for, and the first frame after the arm
+        stops would queue behind them; it comes as soon as the arm stops. A real camera streams on its own
+        hardware regardless (stream_while_moving does so here). A frame that fails is logged and the next
+        one is tried: the thread must not die while the node stays up.
         """
         due = time.monotonic()
         while not self.stopping:
-            if self.world.moving:  # the first frame comes as soon as the arm stops
+            if self.world.moving and not self.stream_while_moving:  # the first frame comes once it stops
                 due = time.monotonic()
                 self.wake.wait(MOTION_POLL_S)
             elif time.monotonic() < due:
@@ -87,10 +93,11 @@ class CameraNode(Node):
             else:
                 try:
                     self.publish_frame()
-                except Exception:
+                except Exception as err:
                     if not self.context.ok():  # shut down by a signal before close() stopped this thread
                         return
-                    raise
+                    self.get_logger().error(f"frame not published: {type(err).__name__}: {err}",
+                                            throttle_duration_sec=5.0)
                 due = max(due + self.period, time.monotonic())
                 continue
             self.wake.clear()

@@ -89,6 +89,31 @@ def test_unreachable_goals_abort_with_a_message_and_the_arm_stays_usable(probe):
     assert move(probe, "initial").result.success
 
 
+def frames_during_a_move(probe, vantage: str) -> int:
+    """Colour frames stamped between the first and the last feedback of a move (the arm in motion)."""
+    feedback = []
+    assert probe.moves.wait_for_server(timeout_sec=10)
+    future = probe.moves.send_goal_async(MoveToVantage.Goal(vantage=vantage),
+                                         feedback_callback=lambda _f: feedback.append(probe.node.get_clock().now()))
+    handle = probe.wait_future(future, 10, "goal acceptance")
+    assert probe.wait_future(handle.get_result_async(), 60, f"the move to {vantage}").result.success
+    first, last = (t.nanoseconds for t in (feedback[0], feedback[-1]))
+    assert last - first > 1e9, "the move was too short to see whether frames pause"
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in probe.inbox["/wrist_camera/color/image_raw"]]
+    return sum(first < t < last for t in stamps)
+
+
+def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
+    probe.set_parameters("sim", real_time_factor=1.0)
+    try:
+        assert frames_during_a_move(probe, "far_left") == 0
+        probe.set_parameters("camera", stream_while_moving=True)
+        assert frames_during_a_move(probe, "far_right") >= 2
+    finally:
+        probe.set_parameters("camera", stream_while_moving=False)
+        probe.set_parameters("sim", real_time_factor=4.0)
+
+
 @pytest.mark.parametrize("module,arg,message", [
     ("camera_node", "rate_hz:=-2.0", "rate_hz"),
     ("camera_node", "width:=0", "width"),
