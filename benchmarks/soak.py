@@ -106,8 +106,7 @@ class Soak:
         self.group.start(name, self.sim_params if name == "sim" else None)
         if name == "sim":
             self.client.spin_until(lambda: len(self.client.truth) > count, 120, "the restarted sim")
-        self.client.spin_until(self.client.segmenter_reset.service_is_ready, 120, "the restarted segmenter")
-        self.load_scene(self.scene)
+        self.load_scene(self.scene)  # which waits until the segmenter answers
 
     def memory(self) -> dict[str, tuple[int, float]]:
         return {name: (self.process(name).pid, rss_mb(self.process(name).pid)) for name in ("sim", "segmenter",

@@ -91,8 +91,20 @@ class PipelineClient(Probe):
         count = len(self.truth)
         self.set_parameters("sim", scene_file=scene_file)
         self.spin_until(lambda: len(self.truth) > count, 30, "the new scene's ground truth")
-        self.wait_future(self.segmenter_reset.call_async(Trigger.Request()), 10, "the segmenter's reset")
+        self.reset_segmenter()
         return {o["name"]: o for o in json.loads(self.truth[-1].data)["objects"]}
+
+    def reset_segmenter(self, timeout: float = 60.0) -> None:
+        """Make the segmenter forget its ids, asking again every 5 s until it answers: a request can be lost
+        while discovery catches up with a restarted node."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                self.wait_future(self.segmenter_reset.call_async(Trigger.Request()), 5, "the segmenter's reset")
+                return
+            except TimeoutError:
+                if time.monotonic() > deadline:
+                    raise
 
     def send(self, *expressions: str, num_views: int = 0, view_policy: str = "") -> list:
         """Send a goal per expression at once (settings 0 / "": the grounder's); their goal handles, accepted."""

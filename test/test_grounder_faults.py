@@ -6,7 +6,6 @@ import signal
 import pytest
 from snare_msgs.msg import GroundingResult as Result
 from std_msgs.msg import String
-from std_srvs.srv import Trigger
 
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import PipelineClient, nearest_object
@@ -42,16 +41,8 @@ def restart(group: ProcessGroup, client: PipelineClient, name: str, params: dict
     """Start the node again and wait until it answers (a killed node's endpoints linger in discovery)."""
     group.start(name, params)
     if name == "segmenter":
-        client.spin_until(lambda: reset_answers(client), 120, "the restarted segmenter")
+        client.reset_segmenter(120)
     client.spin_until(client.ground.server_is_ready, 120, f"the grounder after restarting the {name}")
-
-
-def reset_answers(client: PipelineClient) -> bool:
-    try:
-        client.wait_future(client.segmenter_reset.call_async(Trigger.Request()), 3, "a reset")
-    except TimeoutError:
-        return False
-    return True
 
 
 def test_a_parameter_change_while_the_arm_is_stalled_for_6_s_leaves_every_request_answered(client, processes):
