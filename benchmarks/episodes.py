@@ -5,7 +5,8 @@
 Each episode puts a test record's two objects at random orientations in front of the simulated Panda;
 every method answers the record's expression through the segmenter (never ground truth) and the arm.
 Methods: zero-shot on one view, MATCH on one view, LaGOR on two views (random second vantage), and
-LaGOR with next-best-view (stops early when confident). The last line of stdout is the JSON of figures.
+LaGOR with next-best-view (stops early when confident). Every view also counts as wrong when its number
+of candidates is not the number of objects on the table. The last line of stdout is the JSON of figures.
 """
 
 from __future__ import annotations
@@ -46,6 +47,20 @@ METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
            Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"))
 
 
+class CountingRobot(SimRobot):
+    """SimRobot that counts the views whose number of candidates differs from the number of objects on the table."""
+
+    def __init__(self, world: SimWorld) -> None:
+        super().__init__(world)
+        self.objects = self.views = self.wrong_count = 0
+
+    def look(self):
+        seen = super().look()
+        self.views += 1
+        self.wrong_count += len(seen) != self.objects
+        return seen
+
+
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """95% Wilson score interval of a proportion."""
     if n == 0:
@@ -71,9 +86,10 @@ def main() -> None:
         num_views=m.views, policy=m.policy, second_vantages=SECOND, azimuths=AZIMUTHS), seed=args.seed)
         for m in METHODS}
     world = SimWorld()
-    robot = SimRobot(world)
+    robot = CountingRobot(world)
     stats = {m.name: {"right": 0, "views": [], "moves": [], "travel_m": [], "rendering": [], "segmentation": [],
-                      "model": [], "motion": [], "motion_sim_s": [], "wall": [], "errors": 0} for m in METHODS}
+                      "model": [], "motion": [], "motion_sim_s": [], "wall": [], "errors": 0, "looks": 0,
+                      "wrong_count": 0} for m in METHODS}
     for record in tqdm(episodes, desc="episodes", unit="episode"):
         yaws = [rng.uniform(-math.pi, math.pi) for _ in record.objects]
         scene = Scene(tuple(SceneObject(o, 0.5, y, yaw, dataset_id=o)
@@ -82,12 +98,16 @@ def main() -> None:
         world.load_scene(scene)
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         referent = record.objects[record.ans]
+        robot.objects = len(record.objects)
         for method in METHODS:
             world.move_camera(world.vantage_pose("initial"))
             robot.new_scene()
+            looks, wrong = robot.views, robot.wrong_count
             start = time.monotonic()
             answer = selectors[method.name].answer(record.annotation, robot)
             s = stats[method.name]
+            s["looks"] += robot.views - looks
+            s["wrong_count"] += robot.wrong_count - wrong
             s["wall"].append(time.monotonic() - start)
             chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
             s["right"] += answer.chosen_id != 0 and chosen == referent
@@ -102,17 +122,24 @@ def main() -> None:
             s["motion_sim_s"].append(robot.times.motion_sim_s)
     world.close()
     n = len(episodes)
-    figures = {"episodes": n, "dataset": str(args.dataset), "methods": {}}
+    low, high = wilson(robot.wrong_count, robot.views)
+    figures = {"episodes": n, "dataset": str(args.dataset), "views": robot.views,
+               "wrong_candidate_count_share": robot.wrong_count / max(1, robot.views),
+               "wrong_candidate_count_ci95": [low, high], "methods": {}}
     for name, s in stats.items():
         low, high = wilson(s["right"], n)
         figures["methods"][name] = {
             "accuracy": s["right"] / n, "ci95": [low, high], "mean_views": float(np.mean(s["views"])),
             "mean_moves": float(np.mean(s["moves"])), "mean_travel_m": float(np.mean(s["travel_m"])),
-            "failed_requests": s["errors"], "mean_motion_sim_s": float(np.mean(s["motion_sim_s"])),
+            "failed_requests": s["errors"], "wrong_candidate_count_share": s["wrong_count"] / max(1, s["looks"]),
+            "mean_motion_sim_s": float(np.mean(s["motion_sim_s"])),
             "wall_s_per_episode": {k: float(np.mean(s[k])) for k in ("wall", "rendering", "segmentation", "model",
                                                                     "motion")}}
         print(f"{name:36} accuracy {s['right'] / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(s['views']):.2f}"
               f"  moves {np.mean(s['moves']):.2f}  wall {np.mean(s['wall']):.2f} s", flush=True)
+    low, high = figures["wrong_candidate_count_ci95"]
+    print(f"views with a wrong number of candidates: {robot.wrong_count} of {robot.views} "
+          f"({figures['wrong_candidate_count_share']:.3f} [{low:.3f}, {high:.3f}])", flush=True)
     print(json.dumps(figures))
 
 

@@ -1,8 +1,10 @@
 """The segmenter in a real process: against the sim executable, and against frames this test publishes."""
 
+import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +20,8 @@ from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
 from snare_ros.probe import Probe
 from snare_ros.ros_io import camera_info, image_to_numpy, numpy_to_image, pose_to_msg
-from snare_ros.sim.scene import Scene
+from snare_ros.sim.objects.categories import build_object
+from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import SimWorld
 
 SCENE_FILE = config_dir() / "scenes" / "two_blocks.json"
@@ -127,6 +130,35 @@ class TestAgainstTheSim:
         response = probe.wait_future(probe.reset.call_async(Trigger.Request()), 10, "the reset")
         assert response.success and response.message.startswith("forgot 2 objects")
         assert sorted(o.id for o in views_after(probe, 1, "a view after the reset")[-1].objects) == [1, 2]
+
+
+def multi_coloured_scene(folder: Path) -> Path:
+    """A scene file with a spatula and a kettle whose parts differ in colour, as a one-file SimSNARE dataset."""
+    objects, placed = {}, []
+    for category, y in (("spatula", -0.08), ("kettle", 0.08)):
+        model = next(m for m in (build_object(category, seed) for seed in range(100))
+                     if len({p.color for p in m.parts}) > 1)
+        objects[model.object_id] = {"category": category, "seed": model.seed}
+        placed.append(SceneObject(category, 0.5, y, 0.4, dataset_id=model.object_id))
+    (folder / "objects.json").write_text(json.dumps(objects))
+    path = folder / "multi_coloured.json"
+    path.write_text(Scene(tuple(placed), str(folder)).to_json())
+    return path
+
+
+def test_multi_coloured_objects_come_back_as_one_candidate_each(ros, tmp_path):
+    scene_file = multi_coloured_scene(tmp_path)
+    with ProcessGroup(tmp_path / "logs") as group:
+        group.start("sim", {"scene_file": str(scene_file), "scene_dirs": [str(tmp_path)], "rate_hz": 5.0})
+        group.start("segmenter")
+        p = Probe()
+        p.subscribe(SegmentedView, OBJECTS, qos.RESULTS)
+        view = views_after(p, 2, "two segmented views of the spatula and the kettle")[-1]
+        p.close()
+    positions = [np.array([o.x, o.y]) for o in Scene.load(scene_file).objects]
+    assert len(view.objects) == 2, [(o.centroid.x, o.centroid.y, o.pixel_count) for o in view.objects]
+    for obj in view.objects:
+        assert min(np.hypot(obj.centroid.x - xy[0], obj.centroid.y - xy[1]) for xy in positions) < 0.05
 
 
 class TestGroundTruthMode:

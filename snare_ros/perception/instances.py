@@ -41,14 +41,14 @@ class SplitConfig:
     hold_reach_m: float = 0.05  # a raised region narrower than hold_max_width_m is held by the nearest region
     hold_max_width_m: float = 0.02  # this close in 3D (a handle)
     pole_width_m: float = 0.015  # a region on the table narrower than this is a leg or post of what it touches
-    pole_reach_m: float = 0.005  # in 3D
+    pole_reach_m: float = 0.02  # in 3D (the top of a leg hides under the seat)
     behind_share: float = 0.2  # of its border hidden behind another region: a raised region seen behind it stays apart
     ball_fit_ratio: float = 0.1  # sphere fit residual (share of the radius) of a ball, which stands though raised
     flat_part_m: float = 0.02  # a region on the table lower than this is a part of what it touches (a blade)
     # A region on top of another is an object of its own (stacked) when both are this tall, its narrowest
     # width is this share of its height (no slab: a screen, a chair's back), the other's top face (within
-    # ledge_m of its top) shows around it on this share of its pixel count, and it covers less than
-    # lid_overlap of the larger footprint (a lid covers its jar).
+    # ledge_m of its top) shows around it on this share of its pixel count, and it stands over the other
+    # (min_support_overlap) covering less than lid_overlap of the larger footprint (a lid covers its jar).
     stack_min_height_m: float = 0.025
     stack_min_width_ratio: float = 0.5
     ledge_m: float = 0.003
@@ -296,6 +296,7 @@ def _join_parts(labels: np.ndarray, count: int, depth: np.ndarray, height: np.nd
                     and widths[top] >= config.stack_min_width_ratio * tall
                     and lowest[top] >= highest[base] - config.support_m
                     and ledges[base] >= config.stack_ledge_share * sizes[top]
+                    and _overlap(boxes[top], boxes[base]) >= config.min_support_overlap
                     and _overlap(boxes[top], boxes[base], max) < config.lid_overlap)
 
     def hold(part: int, holder: int) -> None:
