@@ -106,7 +106,7 @@ class GrounderNode(Node):
         self.views: deque[tuple[SegmentedView, float]] = deque(maxlen=8)  # with when each arrived
         self.colours: deque[Image] = deque(maxlen=8)
         self.seen = threading.Condition()
-        self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.RESULTS, callback_group=group)
+        self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.SENSOR, callback_group=group)
         self.create_subscription(Image, "/wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
                                  qos.SENSOR, callback_group=group)
         # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.

@@ -44,6 +44,20 @@ def numpy_to_image(array: np.ndarray, encoding: str, header=None) -> Image:
     return msg
 
 
+def box_mask(mask: np.ndarray, box: tuple[int, int, int, int], header=None) -> Image:
+    """The part of a full-frame boolean mask inside box (x, y, width, height), as mono8."""
+    x, y, width, height = box
+    return numpy_to_image(mask[y:y + height, x:x + width].astype(np.uint8) * 255, "mono8", header)
+
+
+def full_mask(obj, shape: tuple[int, int]) -> np.ndarray:
+    """A SegmentedObject's box-sized mask pasted into a boolean frame of shape (height, width)."""
+    mask = np.zeros(shape, bool)
+    x, y = obj.box.x_offset, obj.box.y_offset
+    mask[y:y + obj.box.height, x:x + obj.box.width] = image_to_numpy(obj.mask) == 255
+    return mask
+
+
 def camera_info(spec: CameraSpec, header=None) -> CameraInfo:
     info = CameraInfo()
     if header is not None:

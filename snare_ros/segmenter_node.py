@@ -9,7 +9,6 @@ from __future__ import annotations
 import threading
 import time
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
@@ -21,7 +20,15 @@ from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.perception import Detection, ObjectTracker, Segmenter, SegmenterConfig
 from snare_ros.perception.instances import SplitConfig
 from snare_ros.perception.sync import DropOldestQueue, StampMatcher
-from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, numpy_to_image, point, to_stamp
+from snare_ros.ros_io import (
+    box_mask,
+    image_to_numpy,
+    intrinsics_from_info,
+    msg_to_pose,
+    numpy_to_image,
+    point,
+    to_stamp,
+)
 
 TOPICS = {
     "color": (Image, "/wrist_camera/color/image_raw"),
@@ -54,7 +61,7 @@ class SegmenterNode(Node):
         self.parts_lock = threading.Lock()
         self.tracker_lock = threading.Lock()
         self.reported: set[str] = set()
-        self.publisher = self.create_publisher(SegmentedView, OUTPUT_TOPIC, qos.RESULTS)
+        self.publisher = self.create_publisher(SegmentedView, OUTPUT_TOPIC, qos.SENSOR)
         for part in parts:
             msg_type, topic = TOPICS[part]
             self.create_subscription(msg_type, topic, lambda msg, info, part=part: self.on_part(part, msg, info),
@@ -186,7 +193,7 @@ def object_msg(object_id: int, detection: Detection, header) -> SegmentedObject:
     return SegmentedObject(
         id=object_id,
         box=RegionOfInterest(x_offset=x, y_offset=y, width=width, height=height),
-        mask=numpy_to_image(detection.mask.astype(np.uint8) * 255, "mono8", header),
+        mask=box_mask(detection.mask, detection.box, header),
         crop=numpy_to_image(detection.crop, "rgb8", header),
         centroid=point(detection.centroid),
         extent=Vector3(x=float(detection.extent[0]), y=float(detection.extent[1]), z=float(detection.extent[2])),

@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
 from snare_ros.probe import Probe
-from snare_ros.ros_io import camera_info, image_to_numpy, numpy_to_image, pose_to_msg
+from snare_ros.ros_io import camera_info, full_mask, image_to_numpy, numpy_to_image, pose_to_msg
 from snare_ros.sim.objects.categories import build_object
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import SimWorld
@@ -91,11 +91,12 @@ class TestAgainstTheSim:
         assert sorted(o.id for o in view.objects) == [1, 2]
         assert ids_by_object(view)
         for obj in view.objects:
-            mask = image_to_numpy(obj.mask)
-            assert mask.shape == (480, 640) and obj.mask.encoding == "mono8"
-            assert int((mask == 255).sum()) == obj.pixel_count
+            assert (obj.mask.width, obj.mask.height, obj.mask.encoding) == (obj.box.width, obj.box.height, "mono8")
+            mask = full_mask(obj, (480, 640))
+            assert int(mask.sum()) == obj.pixel_count
             ys, xs = np.nonzero(mask)
             assert (obj.box.x_offset, obj.box.y_offset) == (xs.min(), ys.min())
+            assert (obj.box.width, obj.box.height) == (xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
             assert (obj.crop.width, obj.crop.height, obj.crop.encoding) == (224, 224, "rgb8")
             assert not obj.truncated
         tall = max(view.objects, key=lambda o: o.extent.z)
@@ -180,7 +181,7 @@ class TestGroundTruthMode:
             p.close()
         assert len(view.objects) == 2
         for obj in view.objects:
-            mask = image_to_numpy(obj.mask) == 255
+            mask = full_mask(obj, body_ids.shape)
             bodies = np.unique(body_ids[mask])
             assert len(bodies) == 1 and (mask == (body_ids == bodies[0])).all()
 

@@ -7,7 +7,9 @@ uint32 id
 # Axis-aligned bounding box of the mask in image pixels (x_offset, y_offset, width, height).
 sensor_msgs/RegionOfInterest box
 
-# Binary mask at full image resolution, mono8: 255 on the object, 0 elsewhere.
+# Binary mask of the box's pixels only (box.width x box.height, mono8): 255 on the object, 0
+# elsewhere. Full-resolution masks made a view ~0.9 MB, too much for a network link at 5 Hz;
+# snare_ros.ros_io.full_mask pastes it into an image of the frame's size.
 sensor_msgs/Image mask
 
 # Square RGB crop (rgb8) of the object with the background replaced by the neutral grey the
