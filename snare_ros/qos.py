@@ -3,6 +3,8 @@
 Camera frames are reliable with a short history: a reliable publisher also serves best-effort
 subscribers (rviz, image viewers), and a depth of 5 (one second at 5 Hz) drops old frames instead of
 queueing them, while a subscriber that matches four topics by stamp rarely loses one part of a frame.
+Segmented views use it too: the grounder wants the newest one, and a deep history of ~0.3 MB views
+swamps a lossy network link with repairs.
 Results are reliable with a deep history, since every expression must get its answer. Requests to the
 grounder, and a client's subscription to its answers, keep every message (KEEP_EVERY), so that in a burst
 only a publisher's own history can drop one.
