@@ -103,7 +103,16 @@ RULES = [
     Rule(r"^\./run\.sh test$", "exempt", why="the test suite this test is part of"),
     Rule(r"^\./run\.sh demo$", "run", {"--scenes": "1", "--dataset": "{tiny}", "--out": "{tmp}/demo"},
          why="one scene of the tiny dataset: set-up (seconds when done) and the whole demo"),
-    Rule(r"^\.venv/bin/python -m snare_ros\.demo$", "help", why="what ./run.sh demo runs, run there"),
+    Rule(r"^\.venv/bin/python -m snare_ros\.demo( |$)", "help", why="what ./run.sh demo runs, run there"),
+    Rule(r"^export ROS_DOMAIN_ID=", "exempt", why="two hosts' environment: test_two_hosts.py sets it in two network "
+                                                  "namespaces"),
+    Rule(r"^\.venv/bin/python -m snare_ros\.ask ", "help",
+         why="asks a pipeline running on another host: test_two_hosts.py asks across two network namespaces"),
+    Rule(r"^\.venv/bin/python -m snare_ros\.launcher \S", "help",
+         why="the launcher split over two hosts: test_two_hosts.py starts it so in two network namespaces"),
+    Rule(r"^benchmarks/two_hosts\.py ", "help", why="network namespaces; test_two_hosts.py runs the same set-up"),
+    Rule(r"^benchmarks/soak\.py ", "help",
+         why="kills and restarts nodes for minutes; test_grounder_faults.py runs the same faults"),
     Rule(r"^\.venv/bin/launch_pipeline --log-dir ", "pipeline", {"--log-dir": "{tmp}/logs"}),
     Rule(r"^\.venv/bin/python -m snare_ros\.launcher$", "help",
          why="the module .venv/bin/launch_pipeline runs, started and asked there"),
@@ -127,7 +136,8 @@ RULES = [
          why="its smallest size trains on 4,000 synthetic records (3 minutes); test_models_heads.py trains the heads"),
     Rule(r"^benchmarks/simsnare_views\.py ", "smaller", {"--objects": "1"}),
     Rule(r"^benchmarks/episodes\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
-    Rule(r"^benchmarks/pipeline\.py", "smaller", {"--requests": "1", "--dataset": "{tiny}"}),
+    Rule(r"^(\.venv/bin/python )?benchmarks/pipeline\.py ", "help",
+         why="several real-time factors, minutes; test_timing.py covers its breakdown"),
 ]
 COMMANDS = readme_commands(README.read_text())
 FAILED = (GroundingResult.STATUS_ERROR, GroundingResult.STATUS_CANCELED, GroundingResult.STATUS_SHUTDOWN)
