@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
-from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -32,6 +32,7 @@ from snare_msgs.msg import GroundingResult, SegmentedView
 from std_msgs.msg import Header, String
 
 from snare_ros import qos
+from snare_ros.action_client import ThreadSafeActionClient
 from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.node_runner import ParameterError, declare, run
 from snare_ros.referent import (
@@ -115,7 +116,7 @@ class GrounderNode(Node):
         self.lost = SequenceGaps()
         self.result_pub = self.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
         self.debug_pub = self.create_publisher(Image, "/snare/debug_image", qos.SENSOR)
-        self.arm = ActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
+        self.arm = ThreadSafeActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
         self.arm_params = self.create_client(GetParameters, "/arm/get_parameters", callback_group=group)
         self.ids = request_ids(time.time_ns())
         self.taking = threading.RLock()  # one id order = one queue order, whichever callback takes a request
