@@ -158,8 +158,9 @@ def test_goals_see_their_stages_and_can_be_cancelled_queued_or_running(pipeline)
     assert second.status == Result.STATUS_CANCELED and "while it was queued" in second.message
     assert third.status in (Result.STATUS_OK, Result.STATUS_UNSURE), third.message
     stages = [f.stage for f in pipeline.feedback]
-    assert stages[:3] == ["queued"] * 3 and {"moving", "looking", "deciding"} <= set(stages)
-    assert [f.queued_ahead for f in pipeline.feedback[:3]] == [0, 1, 2]
+    assert stages[0] == "queued" and {"moving", "looking", "deciding"} <= set(stages)
+    # The first goal may start moving before the next two arrive: only the queued feedbacks are ordered.
+    assert [f.queued_ahead for f in pipeline.feedback if f.stage == "queued"] == [0, 1, 2]
     assert ["initial"] in [list(f.vantage_points) for f in pipeline.feedback if f.stage == "deciding"]
 
 
