@@ -3,8 +3,8 @@
 rclpy 7.1 (Jazzy, as on PyPI) registers a request's future only after sending it, so an executor thread
 that takes the response in between drops it ("Ignoring unexpected goal response") and the future never
 completes (ros2/rclpy#1123; fixed upstream by ros2/rclpy#1308 and its backports). The grounder sends its
-arm goals from its worker thread, and about one goal in a few hundred was lost that way: the request
-then waited out move_timeout. Sending and taking under one lock closes the gap.
+arm goals from its worker thread, so a lost response would leave a request waiting out move_timeout.
+Sending and taking under one lock closes the gap.
 """
 
 from __future__ import annotations
