@@ -299,8 +299,20 @@ def test_messages_a_publisher_overwrote_before_sending_are_reported_with_their_c
     shallow = pipeline.node.create_publisher(String, "/snare/expression", QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE))
     pipeline.spin_until(lambda: shallow.get_subscription_count() > 0, 10, "the grounder")
-    texts = [unique_nonsense(5, i) for i in range(2000)]
     grounder = next(n for n in processes.processes if n.name == "grounder")
+
+    def answered_count() -> int:
+        return len(re.findall(r"#\d+ '~{6} [^']*': bad_expression", grounder.log.read_text()))
+
+    # rclpy does not name a message's publisher, so the grounder follows runs of sequence numbers. Earlier
+    # tests' publishers left runs up to 250: first carry this publisher's run past them, five at a time
+    # (its history), so that the skip below is credited to it and the count can be checked exactly.
+    priming = [unique_nonsense(5, 10000 + i) for i in range(300)]
+    for start in range(0, len(priming), 5):
+        for text in priming[start:start + 5]:
+            shallow.publish(String(data=text))
+        pipeline.spin_until(lambda n=start + 5: answered_count() >= n, 60, "the priming messages")
+    texts = [unique_nonsense(5, i) for i in range(2000)]
     grounder.process.send_signal(signal.SIGSTOP)  # it takes nothing: the publisher's history overflows
     try:
         for text in texts:
@@ -311,9 +323,8 @@ def test_messages_a_publisher_overwrote_before_sending_are_reported_with_their_c
 
     def accounted() -> tuple[int, int]:
         log = grounder.log.read_text()
-        answered = len(re.findall(r"#\d+ '~{6} [^']*': bad_expression", log))
         lost = sum(int(m) for m in re.findall(r"(\d+) expression\(s\) on /snare/expression were lost", log))
-        return answered, lost
+        return answered_count() - len(priming), lost
     pipeline.spin_until(lambda: sum(accounted()) >= len(texts), 120, "every message answered or counted lost")
     spin_for(pipeline, 1.0)
     answered, lost = accounted()
