@@ -27,6 +27,9 @@ CLIP_STD = np.array([0.26862954, 0.26130258, 0.27577711], np.float32)
 class Encoder(Protocol):
     kind: str
 
+    @property
+    def tokenizer(self): ...
+
     def encode_text(self, texts: list[str]) -> np.ndarray: ...
 
     def encode_images(self, crops: list[np.ndarray]) -> np.ndarray: ...
@@ -100,6 +103,11 @@ class MiniLMCNNEncoder(nn.Module):
 
     def spec(self) -> dict:
         return {"kind": self.kind, "resolution": self.resolution}
+
+    @property
+    def tokenizer(self):
+        """MiniLM's tokenizer: the words the sentence encoder reads."""
+        return minilm().tokenizer
 
     def project_text(self, sentence_embeddings: torch.Tensor) -> torch.Tensor:
         return self.text_projection(sentence_embeddings)

@@ -46,6 +46,11 @@ class GroundingModel:
     def head_kind(self) -> str:
         return self.head.kind
 
+    @property
+    def tokenizer(self):
+        """The text encoder's tokenizer (CLIP's own, else MiniLM's): which words the model can read."""
+        return self.encoder.tokenizer
+
     def encode_text(self, texts: list[str]) -> np.ndarray:
         """[T, 512]."""
         return self.encoder.encode_text(texts)

@@ -33,6 +33,7 @@ def test_shipped_default_loads_every_head():
         assert model.head_kind == head and model.meta == meta
     decision = model.decide(np.ones(512), np.random.default_rng(0).normal(size=(2, 2, 512)))
     assert decision.probabilities.shape == (2,) and decision.estimated_views.min() >= 0
+    assert model.tokenizer.tokenize("the red mug") == ["the", "red", "mug"]  # MiniLM's word pieces
 
 
 def test_a_checkpoint_round_trips_its_weights(checkpoint):

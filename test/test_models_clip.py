@@ -40,3 +40,4 @@ def test_a_clip_checkpoint_loads_and_decides(clip_dir, tmp_path):
     views = model.encode_images([np.full((224, 224, 3), v * 30, np.uint8) for v in range(6)]).reshape(3, 2, 512)
     decision = model.decide(text, views)
     assert decision.probabilities.shape == (3,) and decision.estimated_views.shape == (3, 2)
+    assert model.tokenizer is model.encoder.tokenizer and "".join(model.tokenizer.tokenize("mug")) == "mug</w>"
