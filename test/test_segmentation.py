@@ -5,7 +5,8 @@ import pybullet as p
 import pytest
 from scipy.spatial.transform import Rotation
 
-from snare_ros.perception import ObjectTracker, Segmenter
+from snare_ros.parameters import build, schema
+from snare_ros.perception import ObjectTracker, Segmenter, SegmenterConfig
 from snare_ros.perception.geometry import world_points
 from snare_ros.perception.instances import SplitConfig, split_instances
 from snare_ros.perception.segmenter import ground_truth_masks
@@ -193,6 +194,16 @@ def test_specks_are_dropped():
     height = np.where(candidate, 0.05, 0.0).astype(np.float32)
     assert split_instances(candidate, np.full((50, 50), 0.5, np.float32), rgb, grid_points((50, 50), height),
                            height, SplitConfig(min_pixels=80)) == []
+
+
+def test_the_config_is_a_parameter_schema_with_the_node_names_and_checks():
+    names = {e.name for e in schema(SegmenterConfig)}
+    assert {"min_object_pixels", "enclosed_share", "depth_jump_m", "crop_size", "min_depth_m"} <= names
+    assert build(SegmenterConfig, {"min_object_pixels": 50}).split.min_pixels == 50
+    with pytest.raises(ValueError, match="min_depth_m"):
+        build(SegmenterConfig, {"min_depth_m": 3.0})
+    with pytest.raises(ValueError, match=r"enclosed_share must be in \[0, 1\]"):
+        build(SegmenterConfig, {"enclosed_share": 1.5})
 
 
 def test_segmenting_a_sim_view_finds_every_object_with_its_true_mask(world, frame):

@@ -17,6 +17,8 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from snare_ros.parameters import described
+
 # The four neighbour offsets (dy, dx) used to compare a pixel with its neighbours.
 NEIGHBOURS = ((0, 1), (1, 0), (0, -1), (-1, 0))
 # Added to r + g + b before normalising so that near-black pixels do not make noisy chromaticity.
@@ -29,15 +31,21 @@ MAX_BALL_RADIUS_M = 0.15
 
 @dataclass(frozen=True)
 class SplitConfig:
-    depth_jump_m: float = 0.01  # a depth step larger than this plus depth_jump_ratio * depth cuts
-    depth_jump_ratio: float = 0.02
-    chroma_jump: float = 0.06  # a chromaticity (r, g, b over r + g + b) step larger than this cuts
+    depth_jump_m: float = described(0.01, "A depth step above this (plus depth_jump_ratio * depth) separates objects",
+                                    0.0, 1.0)
+    depth_jump_ratio: float = described(0.02, "Depth-proportional part of the depth step that separates objects",
+                                        0.0, 1.0)
+    chroma_jump: float = described(0.06, "A chromaticity (r, g, b over r + g + b) step above this separates objects "
+                                   "(1.0: never)", 0.0, 1.0)
     # A region is unsupported (part of another object) when its lowest point is higher above the table
     # than support_m and than support_ratio times its highest (a sphere's hidden underside is not that).
-    support_m: float = 0.01
-    support_ratio: float = 0.35
-    min_contact_px: int = 5  # neighbour pairs without a depth jump that join such a region to another
-    min_support_overlap: float = 0.5  # footprint overlap (share of the smaller) that joins such a region
+    support_m: float = described(0.01, "A colour region whose lowest point is higher above the table (and higher "
+                                 "than support_ratio of its top) is part of the object it touches", 0.0, 1.0)
+    support_ratio: float = described(0.35, "See support_m", 0.0, 1.0)
+    min_contact_px: int = described(5, "Neighbour pixel pairs without a depth jump that join such a region to the "
+                                    "region it touches", 1, 1_000_000)
+    min_support_overlap: float = described(0.5, "Share of such a region's footprint over another region that joins "
+                                           "them (the region stands on it)", 0.0, 1.0)
     hold_reach_m: float = 0.05  # a raised region narrower than hold_max_width_m is held by the nearest region
     hold_max_width_m: float = 0.02  # this close in 3D (a handle)
     pole_width_m: float = 0.015  # a region on the table narrower than this is a leg or post of what it touches
@@ -54,8 +62,9 @@ class SplitConfig:
     ledge_m: float = 0.003
     stack_ledge_share: float = 0.2
     lid_overlap: float = 0.75
-    enclosed_share: float = 0.5  # a region with this share of its border smooth against one other is a patch on it
-    min_pixels: int = 80
+    enclosed_share: float = described(0.5, "A colour region with this share of its border touching one other region "
+                                      "without a depth jump is a patch on it (a label, a stripe)", 0.0, 1.0)
+    min_pixels: int = described(80, "Smaller instances are dropped as specks", 1, 1_000_000, name="min_object_pixels")
 
 
 def chromaticity(rgb: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
+from snare_ros.parameters import described
 from snare_ros.sim.geometry import Pose
 
 from .geometry import valid_depth, world_points
@@ -22,17 +23,25 @@ CROP_PAD_PX = 8
 
 @dataclass(frozen=True)
 class SegmenterConfig:
-    min_depth_m: float = 0.05
-    max_depth_m: float = 2.5
-    plane_inlier_m: float = 0.005
-    plane_iterations: int = 150
-    max_table_tilt_deg: float = 25.0
-    min_table_fraction: float = 0.05  # of the sampled valid pixels that must lie on the table plane
-    min_height_m: float = 0.003  # above the table: lower is table
-    max_height_m: float = 0.30  # above the table: higher is not an object on it (the gripper)
-    table_margin_m: float = 0.02  # how far past the visible table edge an object may still stand
-    crop_size: int = DEFAULT_CROP_SIZE
+    min_depth_m: float = described(0.05, "Nearer depth is no return", 0.0, 100.0)
+    max_depth_m: float = described(2.5, "Farther depth is no return", 0.0, 100.0)
+    plane_inlier_m: float = described(0.005, "Distance from the table plane that still counts as table", 0.0001, 0.1)
+    plane_iterations: int = described(150, "RANSAC candidate planes per frame", 1, 10000)
+    max_table_tilt_deg: float = described(25.0, "Planes tilted more than this from level are not the table",
+                                          0.0, 90.0)
+    min_table_fraction: float = described(0.05, "Share of the valid pixels the table must cover to be found",
+                                          0.0, 1.0)
+    min_height_m: float = described(0.003, "Lower points above the table are table", 0.0, 1.0)
+    max_height_m: float = described(0.30, "Higher points above the table are ignored (the gripper)", 0.0, 10.0)
+    table_margin_m: float = described(0.02, "How far past the visible table edge an object may stand", 0.0, 1.0)
+    crop_size: int = described(DEFAULT_CROP_SIZE, "Side of the square crops, pixels", 8, 4096)
     split: SplitConfig = field(default_factory=SplitConfig)
+
+    def __post_init__(self) -> None:
+        if self.min_depth_m >= self.max_depth_m:
+            raise ValueError(f"min_depth_m ({self.min_depth_m}) must be below max_depth_m ({self.max_depth_m})")
+        if self.min_height_m >= self.max_height_m:
+            raise ValueError(f"min_height_m ({self.min_height_m}) must be below max_height_m ({self.max_height_m})")
 
 
 @dataclass(frozen=True)
