@@ -19,8 +19,9 @@ import torch
 import torch.nn.functional as F  # noqa: N812
 from tqdm import tqdm
 
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
-from snare_ros.dataset.snare_format import NUM_VIEWS, view_key
+from snare_ros.dataset.snare_format import view_key
 
 from .encoders import MiniLMCNNEncoder, minilm_embeddings, resize_crops
 

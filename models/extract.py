@@ -14,7 +14,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from snare_ros.dataset.snare_format import NUM_VIEWS, load_records, view_key
+from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.snare_format import load_records, view_key
 
 from .contrastive import load_view_images
 from .encoders import MiniLMCNNEncoder

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from snare_ros.dataset.snare_format import NUM_VIEWS, Record, load_records, view_key
+from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.snare_format import Record, load_records, view_key
 
 UNLABELLED = -1
 IMAGE_FILE = "image_features.json.gz"

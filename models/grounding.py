@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 
 from .checkpoint import CheckpointError, load_module_weights, read_checkpoint
 from .encoders import ClipEncoder, Encoder, MiniLMCNNEncoder

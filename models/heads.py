@@ -12,7 +12,7 @@ import math
 import torch
 from torch import nn
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 
 from .features import normalise
 

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from snare_ros.dataset.snare_format import NUM_VIEWS, Record, save_records, view_key
+from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.snare_format import Record, save_records, view_key
 
 from .features import FeatureData, write_feature_file
 

@@ -16,7 +16,7 @@ import torch.nn.functional as F  # noqa: N812
 from torch import nn
 from tqdm import tqdm
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 
 from .features import UNLABELLED, FeatureFold
 from .heads import LagorHead, build_head

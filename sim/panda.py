@@ -8,6 +8,8 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
+from snare_ros.constants import PHYSICS_HZ
+
 from .geometry import Pose
 
 ARM_JOINTS = tuple(range(7))
@@ -95,7 +97,7 @@ class Panda:
     def plan(self, goal_q: np.ndarray, obstacles: list[int], clearance_m: float = 0.01) -> list[np.ndarray]:
         """Joint-space waypoints from here to goal_q at the speed limit, each checked against obstacles."""
         start = self.joints()
-        steps = max(2, int(np.ceil(np.abs(goal_q - start).max() / MAX_JOINT_SPEED * 240)))
+        steps = max(2, int(np.ceil(np.abs(goal_q - start).max() / MAX_JOINT_SPEED * PHYSICS_HZ)))
         path = [start + (goal_q - start) * t for t in np.linspace(0.0, 1.0, steps)]
         try:
             for i in range(0, steps, max(1, steps // 30)):

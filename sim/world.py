@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from snare_ros.constants import PHYSICS_HZ
+
 from .camera import CameraSpec, Frame, render
 from .geometry import Pose, look_at, spherical_eye
 from .panda import HAND_LINK, IkTolerance, Panda, UnreachableError
 from .scene import Scene, SceneError, SceneObject, spawn_primitive
 
-PHYSICS_HZ = 240
 TABLE_SIZE = (0.8, 1.2, 0.05)
 TABLE_CENTRE = (0.55, 0.0)  # the Panda stands on its own pedestal behind the table edge
 TABLE_RGBA = (0.62, 0.52, 0.42, 1.0)  # SimSNARE's renders stand on the same colour

@@ -5,7 +5,7 @@ import torch
 
 from models.contrastive import CaptionSet, batch_images, contrastive_loss, true_of
 from models.synthetic import object_entry
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 
 
 def mug(color: str, handle_views: list[int]) -> dict:

@@ -11,7 +11,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-NUM_VIEWS = 8
+from snare_ros.constants import NUM_VIEWS
+
 FIRST_HORIZONTAL_VIEW = 6
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
 from .expressions import article, pick

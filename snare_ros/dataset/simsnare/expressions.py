@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
 from .language import (

@@ -12,8 +12,9 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.crops import DEFAULT_CROP_SIZE
-from snare_ros.dataset.snare_format import NUM_VIEWS, Record, save_records, view_key
+from snare_ros.dataset.snare_format import Record, save_records, view_key
 from snare_ros.sim.objects import FAMILIES, ObjectModel, build_object, object_id
 
 from .expressions import Expression, describe

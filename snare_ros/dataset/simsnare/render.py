@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
-from snare_ros.dataset.snare_format import NUM_VIEWS
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.objects import ObjectModel, spawn_object
 from snare_ros.sim.world import TABLE_RGBA

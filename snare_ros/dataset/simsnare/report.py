@@ -7,7 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from snare_ros.dataset.snare_format import NUM_VIEWS, Record, view_key
+from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.snare_format import Record, view_key
 
 from .expressions import Expression, view_dependent
 from .language import COLOR_WORDS, SHAPE_WORDS
