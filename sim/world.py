@@ -283,9 +283,8 @@ def _spawner(dataset_dir: str | None, obj: SceneObject) -> Spawner:
     """A primitive, or a SimSNARE object rebuilt from the dataset's objects.json (rebuilt here, once)."""
     if not obj.dataset_id:
         return partial(spawn_primitive, obj=obj)
-    from snare_ros.dataset.simsnare import load_object
-
     from .objects import spawn_object
+    from .objects.catalogue import load_object
 
     if dataset_dir is None:
         raise SceneError(f"object {obj.name!r} names dataset_id {obj.dataset_id!r}, the scene no dataset_dir")

@@ -9,7 +9,6 @@ import pybullet as p
 import pytest
 
 from snare_ros.constants import NUM_VIEWS
-from snare_ros.dataset.simsnare import load_object
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.simsnare.expressions import candidate_claims, describe, discriminative
 from snare_ros.dataset.simsnare.generate import (
@@ -25,6 +24,7 @@ from snare_ros.dataset.simsnare.language import COLOR_WORDS
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
 from snare_ros.dataset.snare_format import load_records, view_key
 from snare_ros.sim.objects import build_object, spawn_object
+from snare_ros.sim.objects.catalogue import load_object
 
 TINY = PRESETS["tiny"]
 

@@ -10,35 +10,8 @@ Build it with `python -m snare_ros.dataset.simsnare [--preset tiny|medium|defaul
   k = 6..13 = view 0..7 (snare_format.view_key); view i has the camera at azimuth i*45 degrees around
   the object, view 0 at its canonical front (+x), elevation 30-55 degrees, 0.4-0.55 m away.
 - objects.json: id -> {category, fold, seed, attributes, visible, countable, camera}; visible and
-  countable map each part role to the views showing some / all of its parts. load_object rebuilds
-  the ObjectModel for spawning it in the robot's scene.
+  countable map each part role to the views showing some / all of its parts.
+  snare_ros.sim.objects.catalogue.load_object rebuilds the ObjectModel for spawning it in the robot's scene.
 - manifest.json (preset, seed, image size), rendered.jsonl (resume log), summary.json (fold table,
   word shares, seconds, bytes), gallery.png (objects by views with their expressions).
 """
-
-from __future__ import annotations
-
-import json
-from functools import lru_cache
-from pathlib import Path
-
-from snare_ros.sim.objects import ObjectModel, build_object
-
-
-@lru_cache(maxsize=8)
-def _objects_index(path: str, mtime_ns: int) -> dict:
-    del mtime_ns
-    return json.loads(Path(path).read_text())
-
-
-def load_object(dataset_dir: str | Path, object_id: str) -> ObjectModel:
-    """The object with this id, rebuilt from its category and seed in dataset_dir/objects.json."""
-    index_path = Path(dataset_dir) / "objects.json"
-    index = _objects_index(str(index_path), index_path.stat().st_mtime_ns)
-    if object_id not in index:
-        raise KeyError(f"{object_id!r} is not in {index_path}")
-    entry = index[object_id]
-    model = build_object(entry["category"], entry["seed"])
-    if model.object_id != object_id:
-        raise ValueError(f"{index_path}: {object_id!r} rebuilds as {model.object_id!r}")
-    return model
