@@ -1,12 +1,16 @@
-"""The paper's robot experiment at scale: seeded episodes with SimSNARE test-fold objects on the table.
+"""The paper's robot experiment at scale, paired: every method answers the same seeded episodes from the same views.
 
-    .venv/bin/python benchmarks/episodes.py [--episodes 100] [--dataset data/simsnare] [--checkpoint PATH]
+    .venv/bin/python benchmarks/episodes.py [--episodes 300] [--dataset data/simsnare] [--checkpoint PATH]
 
-Each episode puts a test record's two objects at random orientations in front of the simulated Panda;
-every method answers the record's expression through the segmenter (never ground truth) and the arm.
-Methods: zero-shot on one view, MATCH on one view, LaGOR on two views (random second vantage), and
-LaGOR with next-best-view (stops early when confident). Every view also counts as wrong when its number
-of candidates is not the number of objects on the table. The last line of stdout is the JSON of figures.
+Each episode puts a test record's two objects at random orientations in front of the simulated Panda; every
+method answers the record's expression through the segmenter (never ground truth) and the arm. The view from
+each vantage point is rendered and segmented once per episode and shared by every method that looks from there,
+so that methods differ only in what they choose and how they decide (paired on the same images). Methods: each
+head (zero-shot, MATCH, LaGOR) on one view and on two (the grounder's default fixed second vantage), and LaGOR
+with a random second vantage and with next-best-view. Pairs: two views against one for each head, next-best-view
+against a random second view; each with the paired difference (95% interval), the flips both ways and an exact
+McNemar test. Accuracy is also split by the number of candidates the first view had. The last line of stdout is
+the JSON of figures.
 """
 
 from __future__ import annotations
@@ -20,12 +24,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 from tqdm import tqdm
 
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.episodes import SimRobot
 from snare_ros.models import load_grounding_model
-from snare_ros.referent import ReferentSelector, SelectorConfig
+from snare_ros.referent import ReferentSelector, SeenObject, SelectorConfig
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
 
@@ -42,23 +47,53 @@ class Method:
 
 
 METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
+           Method("zero-shot, two views", "zero-shot", 2, "fixed"),
            Method("MATCH, one view", "match", 1, "fixed"),
-           Method("LaGOR, two views (random second)", "lagor", 2, "random"),
+           Method("MATCH, two views", "match", 2, "fixed"),
+           Method("LaGOR, one view", "lagor", 1, "fixed"),
+           Method("LaGOR, two views (default)", "lagor", 2, "fixed"),
+           Method("LaGOR, random second view", "lagor", 2, "random"),
            Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"))
+PAIRS = (("zero-shot, two views", "zero-shot, one view"), ("MATCH, two views", "MATCH, one view"),
+         ("LaGOR, two views (default)", "LaGOR, one view"),
+         ("LaGOR, next-best-view", "LaGOR, random second view"))
 
 
-class CountingRobot(SimRobot):
-    """SimRobot that counts the views whose number of candidates differs from the number of objects on the table."""
+class SharedViewsRobot(SimRobot):
+    """SimRobot that renders and segments each vantage once per episode and gives every later look from there the
+    same objects (ids included); it counts the views whose number of candidates differs from the objects'."""
 
     def __init__(self, world: SimWorld) -> None:
         super().__init__(world)
         self.objects = self.views = self.wrong_count = 0
+        self.seen: dict[str, list[SeenObject]] = {}
+        self.reachable: dict[str, bool] = {}
+        self.at = self.physical = ""  # the vantage the selector asked for, the one the camera stands at
+        self.rendering = self.segmentation = 0.0
 
-    def look(self):
-        seen = super().look()
-        self.views += 1
-        self.wrong_count += len(seen) != self.objects
-        return seen
+    def new_scene(self) -> None:
+        self.rendering += self.times.rendering
+        self.segmentation += self.times.segmentation
+        super().new_scene()
+        self.seen, self.reachable, self.at, self.physical = {}, {}, "", ""
+
+    def move(self, vantage: str) -> bool:
+        if vantage not in self.reachable:
+            self.reachable[vantage] = super().move(vantage)
+            self.physical = vantage if self.reachable[vantage] else self.physical
+        if self.reachable[vantage]:
+            self.at = vantage
+        return self.reachable[vantage]
+
+    def look(self) -> list[SeenObject]:
+        if self.at not in self.seen:
+            if self.at != self.physical:
+                super().move(self.at)
+                self.physical = self.at
+            self.seen[self.at] = super().look()
+            self.views += 1
+            self.wrong_count += len(self.seen[self.at]) != self.objects
+        return self.seen[self.at]
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -71,9 +106,27 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return (centre - half, centre + half)
 
 
+def paired(a: list[bool], b: list[bool]) -> dict:
+    """a against b on the same episodes: difference with a 95% interval, flips, exact McNemar p."""
+    n = len(a)
+    to_right = sum(x and not y for x, y in zip(a, b, strict=True))  # a right where b was wrong
+    to_wrong = sum(y and not x for x, y in zip(a, b, strict=True))
+    diff = (to_right - to_wrong) / n
+    half = 1.96 * math.sqrt(max(0.0, to_right + to_wrong - (to_right - to_wrong) ** 2 / n)) / n
+    p = stats.binomtest(min(to_right, to_wrong), to_right + to_wrong, 0.5).pvalue if to_right + to_wrong else 1.0
+    return {"difference": round(diff, 4), "ci95": [round(diff - half, 4), round(diff + half, 4)],
+            "right_only_first": to_right, "right_only_second": to_wrong, "p_mcnemar": round(float(p), 5)}
+
+
+def episode_scene(record, rng: random.Random, dataset: Path) -> Scene:
+    yaws = [rng.uniform(-math.pi, math.pi) for _ in record.objects]
+    placed = zip(record.objects, (-0.085, 0.085), yaws, strict=True)
+    return Scene(tuple(SceneObject(o, 0.5, y, yaw, dataset_id=o) for o, y, yaw in placed), str(dataset.resolve()))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=100, help="number of seeded episodes")
+    parser.add_argument("--episodes", type=int, default=300, help="number of seeded episodes")
     parser.add_argument("--dataset", type=Path, default=Path("data/simsnare"), help="SimSNARE dataset")
     parser.add_argument("--checkpoint", default=None, help="grounding checkpoint (default: the shipped one)")
     parser.add_argument("--seed", type=int, default=0)
@@ -86,57 +139,51 @@ def main() -> None:
         num_views=m.views, policy=m.policy, second_vantages=SECOND, azimuths=AZIMUTHS), seed=args.seed)
         for m in METHODS}
     world = SimWorld()
-    robot = CountingRobot(world)
-    stats = {m.name: {"right": 0, "views": [], "moves": [], "travel_m": [], "rendering": [], "segmentation": [],
-                      "model": [], "motion": [], "motion_sim_s": [], "wall": [], "errors": 0, "looks": 0,
-                      "wrong_count": 0} for m in METHODS}
+    robot = SharedViewsRobot(world)
+    right = {m.name: [] for m in METHODS}
+    views = {m.name: [] for m in METHODS}
+    failed = {m.name: 0 for m in METHODS}
+    model_s = {m.name: 0.0 for m in METHODS}
+    first_count: list[int] = []
+    start = time.monotonic()
     for record in tqdm(episodes, desc="episodes", unit="episode"):
-        yaws = [rng.uniform(-math.pi, math.pi) for _ in record.objects]
-        scene = Scene(tuple(SceneObject(o, 0.5, y, yaw, dataset_id=o)
-                            for o, y, yaw in zip(record.objects, (-0.085, 0.085), yaws, strict=True)),
-                      str(args.dataset.resolve()))
-        world.load_scene(scene)
+        world.load_scene(episode_scene(record, rng, args.dataset))
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
-        referent = record.objects[record.ans]
         robot.objects = len(record.objects)
+        robot.new_scene()
         for method in METHODS:
-            world.move_camera(world.vantage_pose("initial"))
-            robot.new_scene()
-            looks, wrong = robot.views, robot.wrong_count
-            start = time.monotonic()
             answer = selectors[method.name].answer(record.annotation, robot)
-            s = stats[method.name]
-            s["looks"] += robot.views - looks
-            s["wrong_count"] += robot.wrong_count - wrong
-            s["wall"].append(time.monotonic() - start)
             chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
-            s["right"] += answer.chosen_id != 0 and chosen == referent
-            s["errors"] += answer.status.value >= 2
-            s["views"].append(len(answer.vantages))
-            s["moves"].append(robot.times.moves)
-            s["travel_m"].append(robot.times.travel_m)
-            s["rendering"].append(robot.times.rendering)
-            s["segmentation"].append(robot.times.segmentation)
-            s["model"].append(answer.model_time)
-            s["motion"].append(robot.times.motion)
-            s["motion_sim_s"].append(robot.times.motion_sim_s)
+            right[method.name].append(answer.chosen_id != 0 and chosen == record.objects[record.ans])
+            views[method.name].append(len(answer.vantages))
+            failed[method.name] += answer.status.value >= 2
+            model_s[method.name] += answer.model_time
+        first_count.append(len(robot.seen.get("initial", [])))
+    robot.new_scene()
     world.close()
     n = len(episodes)
-    low, high = wilson(robot.wrong_count, robot.views)
-    figures = {"episodes": n, "dataset": str(args.dataset), "views": robot.views,
+    figures = {"episodes": n, "dataset": str(args.dataset), "seed": args.seed,
+               "wall_s": round(time.monotonic() - start), "views_rendered": robot.views,
+               "render_s_per_episode": round(robot.rendering / n, 3),
+               "segmentation_s_per_episode": round(robot.segmentation / n, 3),
                "wrong_candidate_count_share": robot.wrong_count / max(1, robot.views),
-               "wrong_candidate_count_ci95": [low, high], "methods": {}}
-    for name, s in stats.items():
-        low, high = wilson(s["right"], n)
+               "wrong_candidate_count_ci95": list(wilson(robot.wrong_count, robot.views)), "methods": {}, "pairs": {}}
+    counts = sorted(set(first_count))
+    for name, hits in right.items():
         figures["methods"][name] = {
-            "accuracy": s["right"] / n, "ci95": [low, high], "mean_views": float(np.mean(s["views"])),
-            "mean_moves": float(np.mean(s["moves"])), "mean_travel_m": float(np.mean(s["travel_m"])),
-            "failed_requests": s["errors"], "wrong_candidate_count_share": s["wrong_count"] / max(1, s["looks"]),
-            "mean_motion_sim_s": float(np.mean(s["motion_sim_s"])),
-            "wall_s_per_episode": {k: float(np.mean(s[k])) for k in ("wall", "rendering", "segmentation", "model",
-                                                                    "motion")}}
-        print(f"{name:36} accuracy {s['right'] / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(s['views']):.2f}"
-              f"  moves {np.mean(s['moves']):.2f}  wall {np.mean(s['wall']):.2f} s", flush=True)
+            "accuracy": sum(hits) / n, "ci95": list(wilson(sum(hits), n)), "mean_views": float(np.mean(views[name])),
+            "failed_requests": failed[name], "model_ms_per_episode": round(1000 * model_s[name] / n, 1),
+            "accuracy_by_first_view_candidates": {
+                str(c): [sum(h for h, k in zip(hits, first_count, strict=True) if k == c), first_count.count(c)]
+                for c in counts}}
+        low, high = figures["methods"][name]["ci95"]
+        print(f"{name:30} accuracy {sum(hits) / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(views[name]):.2f}",
+              flush=True)
+    for first, second in PAIRS:
+        figures["pairs"][f"{first} vs {second}"] = result = paired(right[first], right[second])
+        print(f"{first} vs {second}: {result['difference']:+.3f} {result['ci95']}, flips "
+              f"+{result['right_only_first']}/-{result['right_only_second']}, McNemar p={result['p_mcnemar']}",
+              flush=True)
     low, high = figures["wrong_candidate_count_ci95"]
     print(f"views with a wrong number of candidates: {robot.wrong_count} of {robot.views} "
           f"({figures['wrong_candidate_count_share']:.3f} [{low:.3f}, {high:.3f}])", flush=True)
