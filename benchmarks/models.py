@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -24,12 +25,14 @@ import torch
 from snare_ros.crops import square_crop
 from snare_ros.models import load_grounding_model
 from snare_ros.models.checkpoint import save_checkpoint
-from snare_ros.models.clip_local import write_random_clip
-from snare_ros.models.features import build_fold
 from snare_ros.models.grounding import DEFAULT_CHECKPOINT
 from snare_ros.models.heads import LagorHead
-from snare_ros.models.synthetic import synthetic_features
-from snare_ros.models.training import RunSpec, TrainConfig, train_head
+from snare_ros.models.training.features import build_fold
+from snare_ros.models.training.loop import RunSpec, TrainConfig, train_head
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "test"))  # the test fixtures, not installed
+from fixtures.clip_local import write_random_clip  # noqa: E402
+from fixtures.synthetic import synthetic_features  # noqa: E402
 
 SIZES = {"small": (800, {"train": 4000, "val": 300}), "snare": (7881, {"train": 39104, "val": 2310})}
 PROTOCOL_EPOCHS = 50

@@ -13,8 +13,7 @@ from snare_ros.constants import NUM_VIEWS
 
 from .checkpoint import CheckpointError, load_module_weights, read_checkpoint
 from .encoders import ClipEncoder, Encoder, MiniLMCNNEncoder
-from .features import normalise
-from .heads import HEAD_KINDS, LagorHead, build_head
+from .heads import HEAD_KINDS, LagorHead, build_head, normalise
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "default.pt"
 NO_VIEW_ESTIMATE = -1

@@ -2,24 +2,27 @@
 
 Every head scores each of M candidates from N views of it (pooled by max or mean over views), so the
 same weights serve SNARE's two objects and a table of three, from one look or several.
-Layer sizes follow the SNARE authors' code (see shared/notes/snare-reference.md).
+Layer sizes follow Thomason et al., "Language Grounding with 3D Objects" (CoRL 2021), section 4.1 (MATCH:
+1024 -> 512 -> 256 -> 1), and the authors' code, github.com/snaredataset/snare (the view estimator
+512 -> 512 -> 256 -> 128 -> 64 -> 8, one layer more than section 4.2 lists).
 """
 
 from __future__ import annotations
-
-import math
 
 import torch
 from torch import nn
 
 from snare_ros.constants import NUM_VIEWS
 
-from .features import normalise
-
 FEATURE_DIM = 512
 POOLS = ("max", "mean")
 HEAD_KINDS = ("zero-shot", "match", "lagor")
-ZERO_SHOT_LOGIT_SCALE = math.exp(math.log(1 / 0.07))
+ZERO_SHOT_LOGIT_SCALE = 1 / 0.07  # CLIP's initial temperature 0.07, as the authors' zero-shot baseline uses it
+
+
+def normalise(x: torch.Tensor) -> torch.Tensor:
+    """Unit length along the last axis; the heads take L2-normalised features, as the authors' code does."""
+    return x / x.norm(dim=-1, keepdim=True).clamp_min(1e-8)
 
 
 def pool_views(views: torch.Tensor, pool: str) -> torch.Tensor:

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import torch
+from fixtures.clip_local import write_random_clip
 
 from snare_ros.crops import square_crop
 from snare_ros.models import load_grounding_model
 from snare_ros.models.checkpoint import save_checkpoint
-from snare_ros.models.clip_local import write_random_clip
 from snare_ros.models.encoders import ClipEncoder
 from snare_ros.models.heads import LagorHead
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 import torch
+from fixtures.synthetic import object_entry
 
-from models.contrastive import CaptionSet, batch_images, contrastive_loss, true_of
-from models.synthetic import object_entry
 from snare_ros.constants import NUM_VIEWS
+from snare_ros.models.training.contrastive import CaptionSet, batch_images, contrastive_loss, true_of
 
 
 def mug(color: str, handle_views: list[int]) -> dict:

@@ -5,11 +5,17 @@ import gzip
 import numpy as np
 import pytest
 import torch
+from fixtures.synthetic import synthetic_snare
 
 from snare_ros.dataset.snare_format import Record, load_records, view_key
-from snare_ros.models.features import FeatureData, build_fold, read_feature_file, with_distractor, write_feature_file
-from snare_ros.models.synthetic import synthetic_snare
-from snare_ros.models.training import circular_view_error, sample_views
+from snare_ros.models.training.features import (
+    FeatureData,
+    build_fold,
+    read_feature_file,
+    with_distractor,
+    write_feature_file,
+)
+from snare_ros.models.training.loop import circular_view_error, sample_views
 
 
 def test_feature_file_round_trip(tmp_path):

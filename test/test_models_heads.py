@@ -3,13 +3,12 @@
 import numpy as np
 import pytest
 import torch
+from fixtures.synthetic import synthetic_snare
 
-from snare_ros.models.features import normalise
-from snare_ros.models.heads import LagorHead, MatchHead, ZeroShotHead, build_head
-from snare_ros.models.report import summarise, welch_tests
-from snare_ros.models.synthetic import synthetic_snare
-from snare_ros.models.train import load_config, parse_seeds
-from snare_ros.models.training import RunSpec, TrainConfig, evaluate, train_head
+from snare_ros.models.heads import LagorHead, MatchHead, ZeroShotHead, build_head, normalise
+from snare_ros.models.training.loop import RunSpec, TrainConfig, evaluate, train_head
+from snare_ros.models.training.report import summarise, welch_tests
+from snare_ros.models.training.train import load_config, parse_seeds
 
 torch.set_num_threads(1)  # the machine is shared; one thread is faster than two contended ones
 

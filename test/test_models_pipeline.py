@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from fixtures.synthetic import COLOURS, draw_view, synthetic_simsnare, synthetic_snare
 
 from snare_ros.crops import square_crop
 from snare_ros.models import load_grounding_model
 from snare_ros.models.checkpoint import read_checkpoint
-from snare_ros.models.evaluate import evaluate_checkpoint
-from snare_ros.models.synthetic import COLOURS, draw_view, synthetic_simsnare, synthetic_snare
-from snare_ros.models.train import main
+from snare_ros.models.training.evaluate import evaluate_checkpoint
+from snare_ros.models.training.train import main
 
 torch.set_num_threads(1)  # the machine is shared; one thread is faster than two contended ones
 

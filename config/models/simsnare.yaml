@@ -1,5 +1,5 @@
 # SimSNARE with the offline encoder pair (MiniLM + projection, small CNN), the shipped default model.
-# python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9 --jobs 2 --set train.epochs=8 \
+# python -m snare_ros.models.training.train --config config/models/simsnare.yaml --seeds 0-9 --jobs 2 --set train.epochs=8 \
 #     --ship models/checkpoints/default.pt
 name: SimSNARE, offline encoders (MiniLM + CNN)
 output: outputs/models/simsnare

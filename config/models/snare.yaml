@@ -1,7 +1,7 @@
 # Real SNARE from the release's files (CLIP ViT-B/32 features), placed under data/snare/ by hand:
 #   data/snare/amt/folds_adversarial/{train,val,test}.json, data/snare/shapenet-clipViT32-frames.json.gz,
 #   data/snare/langfeat-512-clipViT32.json.gz; CLIP weights (save_pretrained folder) at data/clip-vit-b32.
-# python -m snare_ros.models.train --config config/models/snare.yaml --seeds 0-9
+# python -m snare_ros.models.training.train --config config/models/snare.yaml --seeds 0-9
 name: SNARE (real), CLIP ViT-B/32 features
 output: outputs/models/snare
 encoder: {kind: clip, path: data/clip-vit-b32}

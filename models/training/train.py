@@ -1,7 +1,7 @@
 """One CLI for both datasets: encoder (SimSNARE only), features, then heads over seeds, table and checkpoint.
 
-    python -m snare_ros.models.train --config config/models/simsnare.yaml --seeds 0-9
-    python -m snare_ros.models.train --config config/models/snare.yaml --seeds 0-9 --set train.epochs=20
+    python -m snare_ros.models.training.train --config config/models/simsnare.yaml --seeds 0-9
+    python -m snare_ros.models.training.train --config config/models/snare.yaml --seeds 0-9 --set train.epochs=20
 
 Writes to the config's output folder: results.json (per seed), summary.json, table.md, plot.png,
 leaderboard/<row>_test_results.json and checkpoint.pt (encoder + the ship seed's heads); --ship copies
@@ -26,13 +26,13 @@ import torch
 import yaml
 from tqdm import tqdm
 
-from .checkpoint import load_module_weights, read_checkpoint, save_checkpoint
+from ..checkpoint import load_module_weights, read_checkpoint, save_checkpoint
+from ..encoders import MiniLMCNNEncoder
 from .contrastive import ContrastiveConfig, load_view_images, train_encoder
-from .encoders import MiniLMCNNEncoder
 from .extract import extract_features
 from .features import FeatureData, FeatureFold
+from .loop import VIEW_SETS, RunSpec, TrainConfig, TrainedHead, second_view_gains, train_head
 from .report import leaderboard_predictions, markdown_table, plot, summarise, welch_tests, write_json
-from .training import VIEW_SETS, RunSpec, TrainConfig, TrainedHead, second_view_gains, train_head
 
 STAGES = ("encoder", "features", "heads")
 
@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     torch.set_num_threads(int(os.environ.get("SNARE_THREADS", "1")))
-    command = "python -m snare_ros.models.train " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m snare_ros.models.training.train " + " ".join(sys.argv[1:] if argv is None else argv)
     config = load_config(args.config, args.set)
     stages, progress = set(args.stages.split(",")), not args.no_progress
     out_dir = Path(config["output"])

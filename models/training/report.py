@@ -11,7 +11,7 @@ import numpy as np
 from scipy import stats
 
 from .features import FeatureFold
-from .training import Evaluation
+from .loop import Evaluation
 
 SPLITS = ("all", "visual", "blind")
 FOLDS = ("val", "test")

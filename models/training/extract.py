@@ -17,8 +17,8 @@ from tqdm import tqdm
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.snare_format import load_records, view_key
 
+from ..encoders import MiniLMCNNEncoder
 from .contrastive import load_view_images
-from .encoders import MiniLMCNNEncoder
 from .features import IMAGE_FILE, TEXT_FILE, FeatureData, file_fingerprint, write_feature_file
 
 BATCH = 256

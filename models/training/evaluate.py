@@ -1,6 +1,6 @@
 """Evaluate a checkpoint's heads on a dataset's folds, the paper's way; test-fold leaderboard predictions.
 
-    python -m snare_ros.models.evaluate --config config/models/simsnare.yaml [--checkpoint PATH] [--seed 0]
+    python -m snare_ros.models.training.evaluate --config config/models/simsnare.yaml [--checkpoint PATH] [--seed 0]
 
 The features are the config's (for our own encoder: extracted by the training CLI). Prints one JSON
 object: head -> fold -> metrics; --leaderboard DIR writes <head>_test_results.json for the test fold.
@@ -14,12 +14,12 @@ from pathlib import Path
 
 import torch
 
-from .checkpoint import read_checkpoint
+from ..checkpoint import read_checkpoint
+from ..grounding import DEFAULT_CHECKPOINT, load_head
 from .features import FeatureData
-from .grounding import DEFAULT_CHECKPOINT, load_head
+from .loop import VIEW_SETS, evaluate
 from .report import leaderboard_predictions, write_json
 from .train import load_config
-from .training import VIEW_SETS, evaluate
 
 
 def evaluate_checkpoint(checkpoint: Path, data: FeatureData, seed: int, leaderboard: Path | None) -> dict:

@@ -18,8 +18,8 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 
+from ..heads import LagorHead, build_head
 from .features import UNLABELLED, FeatureFold
-from .heads import LagorHead, build_head
 
 VIEW_SETS = {"one": 1, "two": 2, "all": NUM_VIEWS}
 EVAL_BATCH = 4096

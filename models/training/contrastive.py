@@ -23,7 +23,7 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.snare_format import view_key
 
-from .encoders import MiniLMCNNEncoder, minilm_embeddings, resize_crops
+from ..encoders import MiniLMCNNEncoder, minilm_embeddings, resize_crops
 
 
 @dataclass(frozen=True)

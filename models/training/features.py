@@ -20,6 +20,8 @@ import torch
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.snare_format import Record, load_records, view_key
 
+from ..heads import normalise
+
 UNLABELLED = -1
 IMAGE_FILE = "image_features.json.gz"
 TEXT_FILE = "text_features.json.gz"
@@ -54,10 +56,6 @@ def file_fingerprint(paths: list[str | Path]) -> str:
     for path in paths:
         digest.update(Path(path).read_bytes())
     return digest.hexdigest()[:16]
-
-
-def normalise(x: torch.Tensor) -> torch.Tensor:
-    return x / x.norm(dim=-1, keepdim=True).clamp_min(1e-8)
 
 
 def with_distractor(record: Record, pool: list[str]) -> Record:
