@@ -24,6 +24,8 @@ from snare_msgs.msg import GroundingResult
 
 from snare_ros.probe import PipelineClient
 
+pytestmark = pytest.mark.integration  # the demo and the pipeline commands start node processes
+
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 COMMAND = re.compile(r"^(\./run\.sh|\.venv/bin/\S+|benchmarks/\S+\.py|ros2|colcon|cd|source)( |$)")
@@ -121,14 +123,15 @@ RULES = [
     Rule(r"^\.venv/bin/python -m snare_ros\.dataset\.simsnare --preset (medium|default) ", "help",
          why="15 minutes / hours of rendering: the tiny preset is their smallest size"),
     Rule(r"^\.venv/bin/python -m snare_ros\.dataset\.simsnare --preset tiny ", "run", {"--out": "{tiny}"}),
-    Rule(r"^\.venv/bin/python -m snare_ros\.models\.train .*--ship ", "help",
+    Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.train .*--ship ", "help",
          why="35 minutes and it replaces the shipped model; test_models_pipeline.py runs the same CLI end to end "
              "on a synthetic SimSNARE"),
-    Rule(r"^\.venv/bin/python -m snare_ros\.models\.train --config config/models/snare\.yaml", "needs-data",
+    Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.train --config config/models/snare\.yaml", "needs-data",
          why="real SNARE's feature files, placed under data/snare by hand"),
-    Rule(r"^\.venv/bin/python -m snare_ros\.models\.evaluate --config config/models/snare\.yaml", "needs-data",
+    Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.evaluate --config config/models/snare\.yaml",
+         "needs-data",
          {"--leaderboard": "{tmp}/leaderboard"}, why="real SNARE's feature files, placed under data/snare by hand"),
-    Rule(r"^\.venv/bin/python -m snare_ros\.models\.train .*--report-only", "needs-data",
+    Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.train .*--report-only", "needs-data",
          why="a training run's results.json"),
     Rule(r"^benchmarks/sim_camera\.py ", "smaller", {"--seconds": "3", "--moves": "1"}),
     Rule(r"^benchmarks/segmentation\.py ", "smaller", {"--scenes": "2", "--procedural-scenes": "1"}),
