@@ -25,8 +25,8 @@ from snare_ros import qos
 class Probe:
     """A node in the test process that subscribes, calls services and actions, and spins while waiting."""
 
-    def __init__(self, name: str = "probe") -> None:
-        self.node = Node(name)
+    def __init__(self, name: str = "probe", namespace: str = "") -> None:
+        self.node = Node(name, namespace=namespace)  # relative names below resolve under namespace
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.inbox: dict[str, list] = {}
@@ -51,9 +51,9 @@ class Probe:
     def set_parameters(self, node: str, timeout: float = 30.0, **values) -> None:
         """Set parameters of another node through its set_parameters service; raise if it refuses."""
         if node not in self.parameter_clients:
-            self.parameter_clients[node] = self.node.create_client(SetParameters, f"/{node}/set_parameters")
+            self.parameter_clients[node] = self.node.create_client(SetParameters, f"{node}/set_parameters")
         client = self.parameter_clients[node]
-        self.spin_until(client.service_is_ready, timeout, f"/{node}/set_parameters")
+        self.spin_until(client.service_is_ready, timeout, f"{node}/set_parameters")
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
         reply = self.wait_future(client.call_async(request), timeout, f"{node} to set {sorted(values)}")
@@ -68,17 +68,17 @@ class Probe:
 
 class PipelineClient(Probe):
     """A user of the running pipeline: swaps scenes, asks for referents (the /snare/ground action), watches the
-    results and the arm."""
+    results and the arm, under the pipeline's namespace (e.g. /robot1; the root one by default)."""
 
-    def __init__(self, name: str = "pipeline_client") -> None:
-        super().__init__(name)
-        self.results = self.subscribe(GroundingResult, "/snare/referent", qos.KEEP_EVERY)
-        self.debug = self.subscribe(Image, "/snare/debug_image", qos.SENSOR)
-        self.hand = self.subscribe(PoseStamped, "/arm/hand_pose", qos.SENSOR)
-        self.truth = self.subscribe(String, "/sim/ground_truth", qos.LATCHED)
-        self.expressions = self.node.create_publisher(String, "/snare/expression", qos.KEEP_EVERY)
-        self.segmenter_reset = self.node.create_client(Trigger, "/segmenter/reset")
-        self.ground = ActionClient(self.node, Ground, "/snare/ground", **qos.ACTION_KEEP_EVERY)
+    def __init__(self, name: str = "pipeline_client", namespace: str = "") -> None:
+        super().__init__(name, namespace)
+        self.results = self.subscribe(GroundingResult, "snare/referent", qos.KEEP_EVERY)
+        self.debug = self.subscribe(Image, "snare/debug_image", qos.SENSOR)
+        self.hand = self.subscribe(PoseStamped, "arm/hand_pose", qos.SENSOR)
+        self.truth = self.subscribe(String, "sim/ground_truth", qos.LATCHED)
+        self.expressions = self.node.create_publisher(String, "snare/expression", qos.KEEP_EVERY)
+        self.segmenter_reset = self.node.create_client(Trigger, "segmenter/reset")
+        self.ground = ActionClient(self.node, Ground, "snare/ground", **qos.ACTION_KEEP_EVERY)
         self.feedback: list[Ground.Feedback] = []
 
     def wait_ready(self, timeout: float = 120.0) -> None:
