@@ -16,6 +16,8 @@ CHECK = ROOT / "scripts" / "check_pins.py"
 sys.path.insert(0, str(CHECK.parent))
 from check_pins import find_python  # noqa: E402
 
+pytestmark = pytest.mark.integration
+
 
 def check_pins(*args: str) -> tuple[int, str, dict]:
     done = subprocess.run([sys.executable, str(CHECK), *args], capture_output=True, text=True, timeout=600)

@@ -13,6 +13,8 @@ from snare_ros.launcher import config_dir, parse_args
 from snare_ros.netns import NamespaceError, RelayLink, VethLink, unavailable_reason
 from snare_ros.two_hosts import ask, host_group, start_robot, start_workstation
 
+pytestmark = pytest.mark.integration
+
 REASON = unavailable_reason()
 
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
