@@ -17,12 +17,26 @@ def heads_meta(dim=512):
             for kind, pool in (("zero-shot", "mean"), ("match", "max"), ("lagor", "max"))}
 
 
+def saved_modules() -> dict[str, torch.nn.Module]:
+    """Modules whose weights and batch-norm statistics differ from a freshly built one's."""
+    torch.manual_seed(0)
+    encoder = MiniLMCNNEncoder(32)
+    encoder.train()
+    encoder.image_net(torch.randint(0, 255, (4, 32, 32, 3), dtype=torch.uint8))  # moves the running statistics
+    return {"encoder": encoder, "heads.match": MatchHead(), "heads.lagor": LagorHead()}
+
+
 @pytest.fixture
-def checkpoint(tmp_path):
+def saved(tmp_path):
     path = tmp_path / "model.pt"
-    save_checkpoint(path, {"encoder": {"kind": "minilm-cnn", "resolution": 32}, "heads": heads_meta()},
-                    {"encoder": MiniLMCNNEncoder(32), "heads.match": MatchHead(), "heads.lagor": LagorHead()})
-    return path
+    modules = saved_modules()
+    save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": heads_meta()}, modules)
+    return path, modules
+
+
+@pytest.fixture
+def checkpoint(saved):
+    return saved[0]
 
 
 def test_shipped_default_loads_every_head():
@@ -36,11 +50,23 @@ def test_shipped_default_loads_every_head():
     assert model.tokenizer.tokenize("the red mug") == ["the", "red", "mug"]  # MiniLM's word pieces
 
 
-def test_a_checkpoint_round_trips_its_weights(checkpoint):
-    model = load_grounding_model(checkpoint, head="lagor")
-    text, views = np.ones(512), np.random.default_rng(1).normal(size=(3, 1, 512))
-    again = load_grounding_model(checkpoint, head="lagor")
-    np.testing.assert_allclose(model.decide(text, views).probabilities, again.decide(text, views).probabilities)
+def assert_same_state(loaded: torch.nn.Module, saved: torch.nn.Module) -> None:
+    """Every tensor as saved, to float16's precision (the file stores weights as float16)."""
+    loaded_state, saved_state = loaded.state_dict(), saved.state_dict()
+    assert loaded_state.keys() == saved_state.keys()
+    for key, value in saved_state.items():
+        expected = value.to(torch.float16).float() if value.is_floating_point() else value
+        assert loaded_state[key].dtype == value.dtype and torch.equal(loaded_state[key], expected), key
+
+
+@pytest.mark.parametrize("head", ["match", "lagor"])
+def test_a_checkpoint_round_trips_the_saved_modules(saved, head):
+    path, modules = saved
+    model = load_grounding_model(path, head=head)
+    assert model.encoder.spec() == modules["encoder"].spec() and model.head_kind == head
+    assert (model.head.pool, model.head.dim) == (modules[f"heads.{head}"].pool, modules[f"heads.{head}"].dim)
+    assert_same_state(model.encoder, modules["encoder"])
+    assert_same_state(model.head, modules[f"heads.{head}"])
 
 
 def test_missing_file(tmp_path):
