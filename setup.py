@@ -4,6 +4,7 @@ The top-level folders sim/ and models/ install as snare_ros.sim and snare_ros.mo
 no generic top-level module name (sim, models) lands in site-packages.
 """
 
+import runpy
 from glob import glob
 from pathlib import Path
 
@@ -11,14 +12,8 @@ from setuptools import setup
 
 PACKAGE = "snare_ros"
 MAPPED = {f"{PACKAGE}.sim": "sim", f"{PACKAGE}.models": "models"}
-NODES = {
-    "sim": "sim_node",
-    "camera": "camera_node",
-    "arm": "arm_node",
-    "segmenter": "segmenter_node",
-    "grounder": "grounder_node",
-    "launch_pipeline": "launcher",
-}
+# The executables, as the launcher starts them too (the file imports nothing, so it reads before installing).
+ENTRY_POINTS = runpy.run_path(str(Path(__file__).resolve().parent / PACKAGE / "executables.py"))["ENTRY_POINTS"]
 
 
 def packages() -> list[str]:
@@ -52,6 +47,6 @@ setup(
     description="Tabletop referent selection (SNARE / LaGOR) as ROS 2 Jazzy nodes.",
     license="MIT",
     entry_points={
-        "console_scripts": [f"{exe} = {PACKAGE}.{mod}:main" for exe, mod in NODES.items()],
+        "console_scripts": [f"{exe} = {target}" for exe, target in ENTRY_POINTS.items()],
     },
 )

@@ -1,5 +1,5 @@
-# Parameters of the segmenter node (the defaults, spelled out to edit).
-segmenter:
+# Parameters of the segmenter node (the defaults, spelled out to edit; "/**/": in any namespace).
+/**/segmenter:
   ros__parameters:
     ground_truth: false            # instances from the sim's segmentation buffer: evaluation only
     association_tolerance_m: 0.04  # same object in two views if the tops of its 3D boxes are this close
@@ -22,4 +22,5 @@ segmenter:
     support_ratio: 0.35            #   stands on it; higher ones (lids, bands, shades) join
     min_contact_px: 5              #   the region they touch without a depth jump
     min_support_overlap: 0.5       #   or the region under their footprint
+    enclosed_share: 0.5            # a region with this share of its border on one other region is a patch on it
     min_object_pixels: 80          # smaller instances are specks

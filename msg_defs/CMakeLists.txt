@@ -13,6 +13,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SegmentedObject.msg"
   "msg/SegmentedView.msg"
   "msg/GroundingResult.msg"
+  "msg/VantagePoint.msg"
+  "msg/VantageTable.msg"
   "action/MoveToVantage.action"
   "action/Ground.action"
   DEPENDENCIES std_msgs sensor_msgs geometry_msgs builtin_interfaces action_msgs

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from snare_ros.parameters import described
+
 from .geometry import Pose
 
 
@@ -14,11 +16,11 @@ from .geometry import Pose
 class CameraSpec:
     """Intrinsics like a RealSense D435's colour stream: 640x480, about 60 degrees vertical FOV."""
 
-    width: int = 640
-    height: int = 480
-    vertical_fov_deg: float = 58.0
-    near: float = 0.1
-    far: float = 3.0
+    width: int = described(640, "Image width in pixels", 1, 4096)
+    height: int = described(480, "Image height in pixels", 1, 4096)
+    vertical_fov_deg: float = described(58.0, "Vertical field of view, degrees", 1.0, 170.0)
+    near: float = described(0.1, "Nearest valid depth, metres", 0.001, 10.0)
+    far: float = described(3.0, "Farthest valid depth, metres (NaN beyond)", 0.01, 100.0)
 
     def __post_init__(self) -> None:
         if self.width <= 0 or self.height <= 0:

@@ -2,50 +2,81 @@
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from snare_msgs.action import MoveToVantage
-from snare_msgs.msg import GroundingResult
+from snare_msgs.msg import GroundingResult, VantagePoint, VantageTable
 from std_msgs.msg import Header
 
 from snare_ros import qos
-from snare_ros.node_runner import ParameterError, declare
+from snare_ros.node_runner import ParameterError
+from snare_ros.parameters import ConfigParameters, described
 from snare_ros.ros_io import msg_to_pose, pose_to_msg, to_stamp
 from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
-from snare_ros.sim.world import SimWorld, Vantage
+from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld, Vantage
 
 FEEDBACK_PERIOD = 0.05
 CHOSEN = (GroundingResult.STATUS_OK, GroundingResult.STATUS_UNSURE, GroundingResult.STATUS_VANTAGE_UNREACHABLE)
 
 
+@dataclass(frozen=True)
+class ArmConfig:
+    initial_vantage: str = described("initial", "Vantage point the arm starts at")
+    pregrasp: bool = described(True, "Move the gripper above each chosen object", runtime=True)
+    pregrasp_height: float = described(0.12, "Height of the fingertips above a chosen object's centroid, metres",
+                                       0.03, 0.5, runtime=True)
+    motion_timeout: float = described(20.0, "Longest a motion may take, seconds", 1.0, 300.0, runtime=True)
+
+
+def _vantage_field(name: str, vantage: Vantage):
+    return described((vantage.azimuth_deg, vantage.elevation_deg, vantage.distance),
+                     f"Vantage point {name!r}: azimuth and elevation (degrees) and distance (metres) from the "
+                     "workspace centre", runtime=True, name=f"vantages.{name}")
+
+
+def vantage_table(config) -> dict[str, Vantage]:
+    """The vantage points of a VantageConfig by name; ValueError naming the parameter of a malformed one."""
+    table = {}
+    for f in dataclasses.fields(config):
+        try:
+            table[f.name] = Vantage.parse(getattr(config, f.name))
+        except ValueError as err:
+            raise ValueError(f"vantages.{f.name}: {err}") from err
+    return table
+
+
+def _check_vantages(config) -> None:
+    vantage_table(config)
+
+
+# One field per vantage point of sim.world's table (its one home), each the parameter vantages.<name>.
+VantageConfig = dataclasses.make_dataclass(
+    "VantageConfig", [(name, tuple, _vantage_field(name, v)) for name, v in DEFAULT_VANTAGES.items()],
+    frozen=True, namespace={"__post_init__": _check_vantages, "__module__": __name__})
+
+
 class ArmNode(Node):
     """Drives the simulated Panda; a real robot replaces it with a MoveIt-backed server of the same action."""
+
+    CONFIGS = (ArmConfig, VantageConfig)
 
     def __init__(self, world: SimWorld) -> None:
         super().__init__("arm")
         self.world = world
-        initial = declare(self, "initial_vantage", "initial", "Vantage point the arm starts at", read_only=True)
-        declare(self, "pregrasp", True, "Move the gripper above each chosen object")
-        declare(self, "pregrasp_height", 0.12, "Height of the fingertips above a chosen object's centroid, metres",
-                0.03, 0.5)
-        declare(self, "motion_timeout", 20.0, "Longest a motion may take, seconds", 1.0, 300.0)
-        for name, vantage in list(world.config.vantages.items()):
-            values = declare(self, f"vantages.{name}", [vantage.azimuth_deg, vantage.elevation_deg, vantage.distance],
-                             f"Vantage point {name!r}: azimuth and elevation (degrees) and distance (metres) from "
-                             "the workspace centre")
-            try:
-                world.config.vantages[name] = Vantage.parse(values)
-            except ValueError as err:
-                raise ParameterError(f"parameter 'vantages.{name}': {err}") from err
-        self.add_on_set_parameters_callback(self.on_parameters)
+        self.settings = ConfigParameters(self, ArmConfig)
+        self.vantage_pub = self.create_publisher(VantageTable, "~/vantages", qos.LATCHED)
+        self.vantages = ConfigParameters(self, VantageConfig, on_change=self.use_vantages)
+        self.use_vantages(self.vantages.value, set())
+        initial = self.settings.value.initial_vantage
         try:
             self.world.move_camera(world.vantage_pose(initial))
         except (KeyError, UnreachableError) as err:
@@ -55,27 +86,25 @@ class ArmNode(Node):
         self.motion_lock = threading.Lock()
         self.preempt = threading.Event()
         self.goals = 0  # vantage goals received, so that a pre-grasp planned before one is dropped
-        self.action = ActionServer(self, MoveToVantage, "/arm/move_to_vantage", execute_callback=self.execute,
+        self.action = ActionServer(self, MoveToVantage, "~/move_to_vantage", execute_callback=self.execute,
                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                    cancel_callback=lambda _goal: CancelResponse.ACCEPT,
                                    callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_subscription(GroundingResult, "/snare/referent", self.on_referent, qos.RESULTS,
+        self.create_subscription(GroundingResult, "snare/referent", self.on_referent, qos.RESULTS,
                                  callback_group=MutuallyExclusiveCallbackGroup())
-        self.joint_pub = self.create_publisher(JointState, "/joint_states", qos.SENSOR)
-        self.hand_pub = self.create_publisher(PoseStamped, "/arm/hand_pose", qos.SENSOR)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", qos.SENSOR)
+        self.hand_pub = self.create_publisher(PoseStamped, "~/hand_pose", qos.SENSOR)
         self.create_timer(0.1, self.publish_state)
         self.get_logger().info(f"at vantage {initial!r}; vantages: {', '.join(world.config.vantages)}")
 
-    def on_parameters(self, params) -> SetParametersResult:
-        """A changed vantage point applies to the next move; a malformed one is refused."""
-        for param in params:
-            if param.name.startswith("vantages."):
-                try:
-                    vantage = Vantage.parse(param.value)
-                except ValueError as err:
-                    return SetParametersResult(successful=False, reason=f"{param.name}: {err}")
-                self.world.config.vantages[param.name.removeprefix("vantages.")] = vantage
-        return SetParametersResult(successful=True)
+    def use_vantages(self, config, _changed: set[str]) -> None:
+        """A changed vantage point applies to the next move, and the table goes out on ~/vantages."""
+        table = vantage_table(config)
+        self.world.config.vantages.update(table)
+        header = Header(frame_id="world", stamp=self.get_clock().now().to_msg())
+        self.vantage_pub.publish(VantageTable(header=header, vantages=[
+            VantagePoint(name=name, azimuth_deg=v.azimuth_deg, elevation_deg=v.elevation_deg, distance=v.distance)
+            for name, v in table.items()]))
 
     def execute(self, goal_handle) -> MoveToVantage.Result:
         received = time.monotonic()
@@ -125,7 +154,7 @@ class ArmNode(Node):
         """Run a planned motion on the physics clock, with feedback; 'done', 'canceled' or 'timed out'."""
         self.world.start_motion(waypoints)
         start_distance = max(current_pose().distance_to(target)[0], 1e-6)
-        deadline = time.monotonic() + self.get_parameter("motion_timeout").value
+        deadline = time.monotonic() + self.settings.value.motion_timeout
         while self.world.moving:
             if (goal_handle is not None and goal_handle.is_cancel_requested) or self.preempt.is_set():
                 self.world.stop_motion()
@@ -143,10 +172,10 @@ class ArmNode(Node):
 
     def on_referent(self, msg: GroundingResult) -> None:
         """Show the answer: the gripper goes to a pre-grasp pose above the chosen object."""
-        if not self.get_parameter("pregrasp").value or msg.status not in CHOSEN or msg.chosen_id == 0:
+        if not self.settings.value.pregrasp or msg.status not in CHOSEN or msg.chosen_id == 0:
             return
         p = msg.chosen_position
-        goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.get_parameter("pregrasp_height").value)
+        goal = self.world.pregrasp_pose((p.x, p.y, p.z), self.settings.value.pregrasp_height)
         goals = self.goals
         try:  # planned outside the motion lock: a vantage goal arriving meanwhile does not wait for it
             waypoints = self.world.plan_hand_move(goal)
@@ -165,15 +194,3 @@ class ArmNode(Node):
         self.joint_pub.publish(JointState(header=header, name=names, position=self.world.joints().tolist()))
         self.hand_pub.publish(PoseStamped(header=header, pose=pose_to_msg(self.world.hand_pose())))
 
-
-def main(argv: list[str] | None = None) -> int:
-    """Standalone: the arm on a private SimWorld (the `sim` executable shares one world)."""
-    from snare_ros.sim_node import run_with_world
-
-    return run_with_world([ArmNode], argv)
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())

@@ -12,9 +12,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from snare_ros.executables import NODES
+
 PIPELINE = ("sim", "segmenter", "grounder")
-MODULES = {"sim": "sim_node", "camera": "camera_node", "arm": "arm_node", "segmenter": "segmenter_node",
-           "grounder": "grounder_node"}
 
 
 def config_dir() -> Path:
@@ -53,13 +53,16 @@ class ProcessGroup:
     processes: list[NodeProcess] = field(default_factory=list)
     prefix: tuple[str, ...] = ()  # e.g. ("ip", "netns", "exec", name): run the nodes in another network namespace
     env: dict[str, str] = field(default_factory=dict)  # overrides node_env()
+    namespace: str = ""  # e.g. "/robot1": every node, and every relative name it uses, under it
 
     def start(self, executable: str, params: dict | None = None, use_config: bool = True,
               remaps: dict[str, str] | None = None) -> NodeProcess:
-        cmd = [*self.prefix, sys.executable, "-m", f"snare_ros.{MODULES[executable]}", "--ros-args"]
+        cmd = [*self.prefix, sys.executable, "-m", "snare_ros.executables", executable, "--ros-args"]
         config = config_dir() / f"{executable}.yaml"
         if use_config and config.exists():
             cmd += ["--params-file", str(config)]
+        if self.namespace:
+            cmd += ["-r", f"__ns:={self.namespace}"]
         for key, value in (params or {}).items():
             cmd += ["-p", f"{key}:={_param_text(value)}"]
         for source, target in (remaps or {}).items():
@@ -114,17 +117,22 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     argparse checks a nargs="*" positional's default list against its choices and rejects it."""
     parser = argparse.ArgumentParser(description="Start snare_ros's node processes (ros2 launch's stand-in).")
     parser.add_argument("nodes", nargs="*", metavar="node",
-                        help=f"executables to start, of {', '.join(sorted(MODULES))} (default: {' '.join(PIPELINE)})")
+                        help=f"executables to start, of {', '.join(sorted(NODES))} (default: {' '.join(PIPELINE)})")
     parser.add_argument("--log-dir", type=Path, help="write each node's output to <log-dir>/<node>.log")
     parser.add_argument("--remap", action="append", default=[], metavar="FROM:=TO",
                         help="remap a topic in every node started (ROS's -r), e.g. to keep a topic off a network")
+    parser.add_argument("--namespace", default="", metavar="NS",
+                        help="start every node in namespace NS (ROS's -r __ns:=NS), e.g. /robot1 for a second "
+                             "pipeline on the same domain")
     args = parser.parse_args(argv)
+    if args.namespace and not args.namespace.startswith("/"):
+        parser.error(f"--namespace takes an absolute namespace such as /robot1, got {args.namespace}")
     if any(":=" not in r for r in args.remap):
         parser.error(f"--remap takes FROM:=TO, got {', '.join(r for r in args.remap if ':=' not in r)}")
     args.remap = dict(r.split(":=", 1) for r in args.remap)
-    unknown = [name for name in args.nodes if name not in MODULES]
+    unknown = [name for name in args.nodes if name not in NODES]
     if unknown:
-        parser.error(f"unknown node {', '.join(unknown)} (choose from {', '.join(sorted(MODULES))})")
+        parser.error(f"unknown node {', '.join(unknown)} (choose from {', '.join(sorted(NODES))})")
     args.nodes = args.nodes or list(PIPELINE)
     return args
 
@@ -134,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     stop = {"now": False}
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.update(now=True))
-    with ProcessGroup(args.log_dir) as group:
+    with ProcessGroup(args.log_dir, namespace=args.namespace) as group:
         for name in args.nodes:
             group.start(name, remaps=args.remap)
         while not stop["now"]:

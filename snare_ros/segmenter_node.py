@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import dataclass
 
 from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.node import Node
@@ -16,9 +17,9 @@ from snare_msgs.msg import SegmentedObject, SegmentedView
 from std_srvs.srv import Trigger
 
 from snare_ros import qos
-from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.node_runner import run
+from snare_ros.parameters import ConfigParameters, declare_config, described
 from snare_ros.perception import Detection, ObjectTracker, Segmenter, SegmenterConfig
-from snare_ros.perception.instances import SplitConfig
 from snare_ros.perception.sync import DropOldestQueue, StampMatcher
 from snare_ros.ros_io import (
     box_mask,
@@ -31,92 +32,62 @@ from snare_ros.ros_io import (
 )
 
 TOPICS = {
-    "color": (Image, "/wrist_camera/color/image_raw"),
-    "depth": (Image, "/wrist_camera/depth/image_raw"),
-    "info": (CameraInfo, "/wrist_camera/color/camera_info"),
-    "pose": (PoseStamped, "/wrist_camera/pose"),
-    "segmentation": (Image, "/wrist_camera/segmentation/image_raw"),
+    "color": (Image, "wrist_camera/color/image_raw"),
+    "depth": (Image, "wrist_camera/depth/image_raw"),
+    "info": (CameraInfo, "wrist_camera/color/camera_info"),
+    "pose": (PoseStamped, "wrist_camera/pose"),
+    "segmentation": (Image, "wrist_camera/segmentation/image_raw"),
 }
-OUTPUT_TOPIC = "/snare/objects"
+OUTPUT_TOPIC = "snare/objects"
 WAIT_SECONDS = 0.2
+
+
+@dataclass(frozen=True)
+class SegmenterNodeConfig:
+    """The node's own settings; the segmentation's are SegmenterConfig's."""
+
+    ground_truth: bool = described(False, "Take instances from the sim's segmentation buffer (evaluation only)")
+    association_tolerance_m: float = described(
+        0.04, "Largest world distance between an object's anchors (middle of its 3D box's top) in two views "
+        "that still counts as the same object", 0.001, 1.0, runtime=True)
+    sync_cache_size: int = described(10, "Frames kept waiting for their missing parts", 1, 1000)
+    queue_size: int = described(1, "Complete frames waiting for segmentation; older ones are dropped", 1, 100)
 
 
 class SegmenterNode(Node):
     """Camera frames in, one SegmentedView per processed frame out; /segmenter/reset forgets the ids."""
 
+    CONFIGS = (SegmenterNodeConfig, SegmenterConfig)
+
     def __init__(self) -> None:
         super().__init__("segmenter")
-        self.ground_truth = declare(self, "ground_truth", False,
-                                    "Take instances from the sim's segmentation buffer (evaluation only)")
-        self.segmenter = Segmenter(self._segmenter_config())
-        self.tracker = ObjectTracker(declare(
-            self, "association_tolerance_m", 0.04,
-            "Largest world distance between an object's anchors (middle of its 3D box's top) in two views "
-            "that still counts as the same object", 0.001, 1.0))
-        parts = tuple(p for p in TOPICS if self.ground_truth or p != "segmentation")
-        self.matcher = StampMatcher(parts, declare(self, "sync_cache_size", 10,
-                                                   "Frames kept waiting for their missing parts", 1, 1000))
-        self.frames: DropOldestQueue[dict] = DropOldestQueue(declare(
-            self, "queue_size", 1, "Complete frames waiting for segmentation; older ones are dropped", 1, 100))
-        self.parts_lock = threading.Lock()
         self.tracker_lock = threading.Lock()
+        self.settings = ConfigParameters(self, SegmenterNodeConfig, on_change=self.on_change)
+        config = self.settings.value
+        self.ground_truth = config.ground_truth
+        self.segmenter = Segmenter(declare_config(self, SegmenterConfig))
+        self.tracker = ObjectTracker(config.association_tolerance_m)
+        parts = tuple(p for p in TOPICS if self.ground_truth or p != "segmentation")
+        self.matcher = StampMatcher(parts, config.sync_cache_size)
+        self.frames: DropOldestQueue[dict] = DropOldestQueue(config.queue_size)
+        self.parts_lock = threading.Lock()
         self.reported: set[str] = set()
         self.publisher = self.create_publisher(SegmentedView, OUTPUT_TOPIC, qos.SENSOR)
+        self.topic_names = {}  # part -> its topic as resolved in this node's namespace, for warnings
         for part in parts:
             msg_type, topic = TOPICS[part]
-            self.create_subscription(msg_type, topic, lambda msg, info, part=part: self.on_part(part, msg, info),
-                                     qos.SENSOR)
-        self.create_service(Trigger, "/segmenter/reset", self.handle_reset)
+            self.topic_names[part] = self.create_subscription(
+                msg_type, topic, lambda msg, info, part=part: self.on_part(part, msg, info), qos.SENSOR).topic_name
+        self.create_service(Trigger, "~/reset", self.handle_reset)
         self.running = True
         self.worker = threading.Thread(target=self.work, name="segmentation", daemon=True)
         self.worker.start()
-        self.get_logger().info(f"segmenting {'(ground truth) ' if self.ground_truth else ''}into {OUTPUT_TOPIC}")
+        mode = "(ground truth) " if self.ground_truth else ""
+        self.get_logger().info(f"segmenting {mode}into {self.publisher.topic_name}")
 
-    def _segmenter_config(self) -> SegmenterConfig:
-        d, s = SegmenterConfig(), SplitConfig()
-        try:
-            split = SplitConfig(
-                depth_jump_m=declare(self, "depth_jump_m", s.depth_jump_m,
-                                     "A depth step above this (plus depth_jump_ratio * depth) separates objects",
-                                     0.0, 1.0),
-                depth_jump_ratio=declare(self, "depth_jump_ratio", s.depth_jump_ratio,
-                                         "Depth-proportional part of the depth step that separates objects", 0.0, 1.0),
-                chroma_jump=declare(self, "chroma_jump", s.chroma_jump,
-                                    "A chromaticity step above this separates objects (1.0: never)", 0.0, 1.0),
-                support_m=declare(self, "support_m", s.support_m,
-                                  "A colour region whose lowest point is higher above the table (and higher "
-                                  "than support_ratio of its top) is part of the object it touches", 0.0, 1.0),
-                support_ratio=declare(self, "support_ratio", s.support_ratio,
-                                      "See support_m", 0.0, 1.0),
-                min_contact_px=declare(self, "min_contact_px", s.min_contact_px,
-                                       "Neighbour pixel pairs without a depth jump that join such a region "
-                                       "to the region it touches", 1, 1_000_000),
-                min_support_overlap=declare(self, "min_support_overlap", s.min_support_overlap,
-                                            "Share of such a region's footprint over another region that "
-                                            "joins them (the region stands on it)", 0.0, 1.0),
-                min_pixels=declare(self, "min_object_pixels", s.min_pixels,
-                                   "Smaller instances are dropped as specks", 1, 1_000_000))
-            return SegmenterConfig(
-                min_depth_m=declare(self, "min_depth_m", d.min_depth_m, "Nearer depth is no return", 0.0, 100.0),
-                max_depth_m=declare(self, "max_depth_m", d.max_depth_m, "Farther depth is no return", 0.0, 100.0),
-                plane_inlier_m=declare(self, "plane_inlier_m", d.plane_inlier_m,
-                                       "Distance from the table plane that still counts as table", 0.0001, 0.1),
-                plane_iterations=declare(self, "plane_iterations", d.plane_iterations,
-                                         "RANSAC candidate planes per frame", 1, 10000),
-                max_table_tilt_deg=declare(self, "max_table_tilt_deg", d.max_table_tilt_deg,
-                                           "Planes tilted more than this from level are not the table", 0.0, 90.0),
-                min_table_fraction=declare(self, "min_table_fraction", d.min_table_fraction,
-                                           "Share of the valid pixels the table must cover to be found", 0.0, 1.0),
-                min_height_m=declare(self, "min_height_m", d.min_height_m,
-                                     "Lower points above the table are table", 0.0, 1.0),
-                max_height_m=declare(self, "max_height_m", d.max_height_m,
-                                     "Higher points above the table are ignored (the gripper)", 0.0, 10.0),
-                table_margin_m=declare(self, "table_margin_m", d.table_margin_m,
-                                       "How far past the visible table edge an object may stand", 0.0, 1.0),
-                crop_size=declare(self, "crop_size", d.crop_size, "Side of the square crops, pixels", 8, 4096),
-                split=split)
-        except ValueError as err:
-            raise ParameterError(str(err)) from err
+    def on_change(self, config: SegmenterNodeConfig, _changed: set[str]) -> None:
+        with self.tracker_lock:
+            self.tracker.tolerance_m = config.association_tolerance_m
 
     def on_part(self, part: str, msg, info: dict) -> None:
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
@@ -126,7 +97,7 @@ class SegmenterNode(Node):
             if self.matcher.discarded > discarded:
                 missing = sorted(self.matcher.last_missing)
                 self.report_once(f"frames discarded incomplete: nothing with their stamp on "
-                                 f"{', '.join(TOPICS[p][1] for p in missing)}")
+                                 f"{', '.join(self.topic_names[p] for p in missing)}")
         if frame is not None:
             # For the timing breakdown: when the camera had published all of the frame, when it was all here.
             frame["times"] = (info["source_timestamp"] * 1e-9, time.time())
@@ -205,8 +176,3 @@ def object_msg(object_id: int, detection: Detection, header) -> SegmentedObject:
 def main(argv: list[str] | None = None) -> int:
     return run(lambda: [SegmenterNode()], argv)
 
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())

@@ -1,8 +1,7 @@
-"""The `sim` executable: one pybullet world shared by the camera and arm nodes, on one executor.
+"""Sim node: the simulator itself, its physics clock, the scene on the table and the ground truth.
 
-pybullet DIRECT lives inside one process, so the world, the camera driver and the arm driver run
-together here. SimNode owns the simulator itself: its physics clock, the scene on the table and the
-ground truth; CameraNode and ArmNode are the parts a real robot replaces with its drivers.
+pybullet DIRECT lives inside one process, so this node shares its SimWorld with the camera and arm driver
+nodes there (snare_ros.bringup); they are the parts a real robot replaces with its drivers.
 """
 
 from __future__ import annotations
@@ -10,6 +9,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+from dataclasses import dataclass
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -18,40 +18,42 @@ from std_srvs.srv import Trigger
 
 from snare_ros import qos
 from snare_ros.launcher import config_dir
-from snare_ros.node_runner import ParameterError, declare, run
+from snare_ros.node_runner import ParameterError
+from snare_ros.parameters import ConfigParameters, described
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene, read_scene_file
-from snare_ros.sim.world import PHYSICS_HZ, SimWorld
+from snare_ros.sim.world import PHYSICS_HZ, SimWorld, check_scene
 
 CLOCK_HZ = 50.0
 # A render holds the GIL for a frame's time; the clock catches up after such stalls, not after longer ones.
 MAX_LAG_S = 0.5
 
 
-SIM_TIME_REASON = "use_sim_time needs a /clock and nothing publishes one here: every stamp would stay at zero"
+@dataclass(frozen=True)
+class SimConfig:
+    real_time_factor: float = described(1.0, "Simulated seconds per wall second", 0.01, 100.0, runtime=True)
+    scene_file: str = described("", "JSON scene to load (empty: a clear table)", runtime=True)
+    scene_dirs: tuple[str, ...] = described((str(config_dir() / "scenes"),),
+                                            "Directories scene files may be read from; any other scene_file is "
+                                            "refused")
 
 
 class SimNode(Node):
     """Steps physics on the simulator's own clock and loads scenes given by the scene_file parameter."""
 
+    CONFIGS = (SimConfig,)
+
     def __init__(self, world: SimWorld) -> None:
         super().__init__("sim")
-        if self.get_parameter("use_sim_time").value:
-            raise ParameterError(f"parameter 'use_sim_time': {SIM_TIME_REASON}")
         self.world = world
-        self.real_time_factor = declare(self, "real_time_factor", 1.0,
-                                        "Simulated seconds per wall second", 0.01, 100.0)
-        scene_file = declare(self, "scene_file", "", "JSON scene to load (empty: a clear table)")
-        self.scene_dirs = declare(self, "scene_dirs", [str(config_dir() / "scenes")],
-                                  "Directories scene files may be read from; any other scene_file is refused",
-                                  read_only=True)
-        self.truth_pub = self.create_publisher(String, "/sim/ground_truth", qos.LATCHED)
-        self.create_service(Trigger, "/sim/reset", self.handle_reset)
+        self.truth_pub = self.create_publisher(String, "sim/ground_truth", qos.LATCHED)
+        self.create_service(Trigger, "~/reset", self.handle_reset)
+        self.settings = ConfigParameters(self, SimConfig, on_change=self.on_change)
         try:
-            self.load(scene_file)
+            self.load(self.settings.value.scene_file)
         except ValueError as err:
             raise ParameterError(f"parameter 'scene_file': {err}") from err
-        self.add_on_set_parameters_callback(self.on_parameters)
+        self.add_on_set_parameters_callback(self.check_scene_file)
         self.last_tick = time.monotonic()
         # Physics steps on a thread of its own: a render holds the GIL for a frame's time, and a timer's
         # dispatch through the executor needs the GIL several times per call, so the clock fell behind.
@@ -69,7 +71,7 @@ class SimNode(Node):
 
     def tick(self) -> None:
         """Step physics to where real_time_factor puts the simulated clock now."""
-        rate = PHYSICS_HZ * self.real_time_factor
+        rate = PHYSICS_HZ * self.settings.value.real_time_factor
         now = time.monotonic()
         self.last_tick = max(self.last_tick, now - MAX_LAG_S)
         steps = int((now - self.last_tick) * rate)
@@ -77,31 +79,39 @@ class SimNode(Node):
             self.world.step(steps)
             self.last_tick += steps / rate
 
+    def read_scene(self, scene_file: str) -> Scene:
+        return read_scene_file(scene_file, self.settings.value.scene_dirs) if scene_file else Scene()
+
     def load(self, scene_file: str) -> None:
         """Load a scene, or raise ValueError with the reason and leave the table as it was."""
-        scene = read_scene_file(scene_file, self.scene_dirs) if scene_file else Scene()
-        loaded = self.world.load_scene(scene)
+        loaded = self.world.load_scene(self.read_scene(scene_file))
         for warning in loaded.warnings:
             self.get_logger().warning(f"scene {scene_file}: {warning}")
         self.publish_truth()
         self.get_logger().info(f"scene {scene_file or '(clear table)'}: {', '.join(loaded.bodies) or 'no objects'}")
 
+    def check_scene_file(self, params) -> SetParametersResult:
+        """A new scene_file is refused with the reason unless its scene would load (the load follows the set)."""
+        for param in params:
+            if param.name == "scene_file":
+                try:
+                    check_scene(self.read_scene(param.value))
+                except ValueError as err:
+                    self.get_logger().error(str(err))
+                    return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def on_change(self, config: SimConfig, changed: set[str]) -> None:
+        if "scene_file" in changed:
+            try:
+                self.load(config.scene_file)
+            except ValueError as err:  # the file or its dataset changed since it was checked
+                self.get_logger().error(f"scene {config.scene_file} not loaded: {err}")
+
     def publish_truth(self) -> None:
         truth = {"sim_time": self.world.sim_time, "table": self.world.table, "robot": self.world.panda.body,
                  "objects": self.world.ground_truth()}
         self.truth_pub.publish(String(data=json.dumps(truth)))
-
-    def on_parameters(self, params) -> SetParametersResult:
-        for param in params:
-            if param.name == "scene_file":
-                try:
-                    self.load(param.value)
-                except ValueError as err:
-                    self.get_logger().error(str(err))
-                    return SetParametersResult(successful=False, reason=str(err))
-            elif param.name == "real_time_factor":
-                self.real_time_factor = param.value
-        return SetParametersResult(successful=True)
 
     def handle_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
         try:
@@ -113,36 +123,3 @@ class SimNode(Node):
             response.success, response.message = True, "scene reloaded, camera at the initial vantage point"
         self.publish_truth()
         return response
-
-
-def run_with_world(drivers: list[type[Node]], argv: list[str] | None = None) -> int:
-    """Run SimNode and the given driver node classes (camera, arm) around one new SimWorld."""
-
-    def nodes():
-        world = SimWorld()
-        built = [SimNode(world), *(driver(world) for driver in drivers)]
-        for node in built:
-            node.add_on_set_parameters_callback(refuse_sim_time)
-        return built
-
-    return run(nodes, argv)
-
-
-def refuse_sim_time(params) -> SetParametersResult:
-    """The simulator stamps with the wall clock; a node switched to sim time would stamp zero."""
-    if any(param.name == "use_sim_time" and param.value for param in params):
-        return SetParametersResult(successful=False, reason=SIM_TIME_REASON)
-    return SetParametersResult(successful=True)
-
-
-def main(argv: list[str] | None = None) -> int:
-    from snare_ros.arm_node import ArmNode
-    from snare_ros.camera_node import CameraNode
-
-    return run_with_world([ArmNode, CameraNode], argv)
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())

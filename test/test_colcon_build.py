@@ -4,14 +4,19 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
+from snare_ros.probe import Probe
+
+pytestmark = pytest.mark.integration
+
 REPO = Path(__file__).resolve().parent.parent
 VENV = Path(sys.prefix)
-EXECUTABLES = ["sim", "camera", "arm", "segmenter", "grounder"]
+# What each executable brings up: the camera and the arm each come with a sim node of their own (bringup.py).
+EXECUTABLES = {"sim": {"sim", "camera", "arm"}, "camera": {"sim", "camera"}, "arm": {"sim", "arm"},
+               "segmenter": {"segmenter"}, "grounder": {"grounder"}}
 
 
 @pytest.fixture(scope="module")
@@ -41,19 +46,31 @@ def test_colcon_finds_and_builds_both_packages(workspace):
     assert sorted(listed.stdout.split()) == ["snare_msgs", "snare_ros"]
     assert (ws / "install/snare_ros/share/ament_index/resource_index/packages/snare_ros").exists()
     assert (ws / "install/snare_ros/share/snare_ros/launch/pipeline.launch.py").exists()
-    assert list((ws / "install/snare_msgs").rglob("snare_msgs/msg/_grounding_result.py"))
+    for message in ("_grounding_result.py", "_vantage_table.py", "_vantage_point.py"):
+        assert list((ws / "install/snare_msgs").rglob(f"snare_msgs/msg/{message}")), message
+
+
+@pytest.fixture(scope="module")
+def probe(ros):
+    made = Probe("colcon_probe")
+    yield made
+    made.close()
 
 
 @pytest.mark.parametrize("executable", EXECUTABLES)
-def test_each_executable_starts_as_ros2_run_would(workspace, executable):
+def test_each_executable_starts_as_ros2_run_would(workspace, probe, executable):
     ws, env = workspace
     exe = ws / "install/snare_ros/lib/snare_ros" / executable
     assert exe.is_file() and os.access(exe, os.X_OK)
     script = f"source install/setup.bash && exec {exe}"
     proc = subprocess.Popen(["bash", "-c", script], cwd=ws, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
-    time.sleep(6)
-    assert proc.poll() is None, proc.stdout.read()
+
+    def up() -> bool:  # exactly its nodes (an earlier executable's have left the graph)
+        assert proc.poll() is None, proc.stdout.read()
+        return set(probe.node.get_node_names()) - {"colcon_probe"} == EXECUTABLES[executable]
+
+    probe.spin_until(up, 120, f"the nodes of {executable}: {', '.join(sorted(EXECUTABLES[executable]))}")
     os.killpg(proc.pid, signal.SIGINT)
     out, _ = proc.communicate(timeout=20)
     assert proc.returncode == 0, out

@@ -271,7 +271,7 @@ class TestBadInput:
 @pytest.mark.parametrize(("arg", "name"), [("association_tolerance_m:=-1.0", "association_tolerance_m"),
                                            ("crop_size:=0", "crop_size")])
 def test_bad_parameters_give_a_clear_error_not_a_traceback(arg, name):
-    done = subprocess.run([sys.executable, "-m", "snare_ros.segmenter_node", "--ros-args", "-p", arg],
+    done = subprocess.run([sys.executable, "-m", "snare_ros.executables", "segmenter", "--ros-args", "-p", arg],
                           env=node_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert name in done.stderr and "Traceback" not in done.stderr

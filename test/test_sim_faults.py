@@ -12,7 +12,7 @@ from geometry_msgs.msg import Point
 from rclpy.action import ActionClient
 from sensor_msgs.msg import Image
 from snare_msgs.action import MoveToVantage
-from snare_msgs.msg import GroundingResult
+from snare_msgs.msg import GroundingResult, VantageTable
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
@@ -24,8 +24,11 @@ from snare_ros.sim.geometry import look_at, spherical_eye
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import Vantage, WorldConfig
 
+pytestmark = pytest.mark.integration
+
 DEPTH = "/wrist_camera/depth/image_raw"
 TRUTH = "/sim/ground_truth"
+VANTAGES = "/arm/vantages"
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 BALL = SceneObject("ball", 0.4, 0.0, shape="sphere", size=(0.05,) * 3)
 MUG = SceneObject("mug", 0.6, 0.0, dataset_id="mug_0000")
@@ -56,6 +59,7 @@ def sim(ros, scenes, tmp_path_factory):
         probe = Probe("sim_faults")
         probe.subscribe(Image, DEPTH, qos.SENSOR)
         probe.subscribe(String, TRUTH, qos.LATCHED)
+        probe.subscribe(VantageTable, VANTAGES, qos.LATCHED)
         probe.moves = ActionClient(probe.node, MoveToVantage, "/arm/move_to_vantage")
         probe.reset = probe.node.create_client(Trigger, "/sim/reset")
         probe.spin_until(lambda: len(probe.inbox[DEPTH]) >= 2 and probe.inbox[TRUTH], 120, "frames and ground truth")
@@ -142,9 +146,9 @@ BAD_RUN_TIME_PARAMETERS = [
     ("camera", "rate_hz", 0.0, "out of range"),
     ("camera", "rate_hz", float("inf"), "out of range"),
     ("camera", "rate_hz", 5, "type"),
-    ("camera", "width", 320, "read at start-up only"),
-    ("camera", "far", 0.01, "read at start-up only"),
-    ("camera", "publish_segmentation", True, "read at start-up only"),
+    ("camera", "width", 320, "read-only"),
+    ("camera", "far", 0.01, "read-only"),
+    ("camera", "publish_segmentation", True, "read-only"),
     ("arm", "vantages.left", [120.0, 50.0], "three finite numbers"),
     ("arm", "vantages.left", [120.0, float("nan"), 0.45], "three finite numbers"),
     ("arm", "vantages.left", [120.0, 50.0, 0.0], "distance 0.0 is outside"),
@@ -181,13 +185,17 @@ def test_non_finite_positions_from_a_peer_are_refused_and_the_arm_keeps_working(
     assert sim.process.poll() is None
 
 
-def test_a_changed_vantage_applies_to_the_next_move(sim):
+def test_a_changed_vantage_applies_to_the_next_move_and_the_arm_publishes_its_table(sim):
+    count = len(sim.inbox[VANTAGES])
     sim.set_parameters("arm", **{"vantages.left": [110.0, 60.0, 0.45]})
     try:
         result = move(sim, "left")
+        sim.spin_until(lambda: len(sim.inbox[VANTAGES]) > count, 10, "the changed vantage table")
+        table = {v.name: (v.azimuth_deg, v.elevation_deg, v.distance) for v in sim.inbox[VANTAGES][-1].vantages}
     finally:
         sim.set_parameters("arm", **{"vantages.left": [120.0, 50.0, 0.45]})
     assert result.success and camera_at(result, Vantage(110.0, 60.0, 0.45))
+    assert table["left"] == (110.0, 60.0, 0.45) and table["right"] == (-120.0, 50.0, 0.45)
 
 
 def camera_at(result: MoveToVantage.Result, vantage: Vantage) -> bool:
@@ -205,9 +213,9 @@ def test_bad_segmenter_parameters_are_refused_and_it_keeps_running(ros, tmp_path
             probe.set_parameters("segmenter", timeout=120.0, association_tolerance_m=0.04)  # up and answering
             for name, value, reason in [("association_tolerance_m", 5.0, "out of range"),
                                         ("association_tolerance_m", "far", "type"),
-                                        ("queue_size", 0, "out of range"),
-                                        ("ground_truth", 1, "type"),
-                                        ("crop_size", 1.5, "type"),
+                                        ("queue_size", 0, "read-only"),
+                                        ("ground_truth", True, "read-only"),
+                                        ("chroma_jump", 0.5, "read-only"),  # start-up only, as all thresholds
                                         ("threshold", 0.5, "undeclared parameter")]:
                 refused(probe, "segmenter", name, value, reason)
             assert process.poll() is None
@@ -216,7 +224,7 @@ def test_bad_segmenter_parameters_are_refused_and_it_keeps_running(ros, tmp_path
 
 
 def test_a_start_up_scene_whose_dataset_is_missing_exits_2_with_one_line(scenes):
-    done = subprocess.run([sys.executable, "-m", "snare_ros.sim_node", "--ros-args",
+    done = subprocess.run([sys.executable, "-m", "snare_ros.executables", "sim", "--ros-args",
                            "-p", f"scene_dirs:=[{scenes[0]}]",
                            "-p", f"scene_file:={scenes[0] / 'missing_dataset.json'}"],
                           env=node_env(), capture_output=True, text=True, timeout=60)

@@ -9,6 +9,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from sensor_msgs.msg import CameraInfo, Image
 from snare_msgs.action import MoveToVantage
+from snare_msgs.msg import VantageTable
 
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
@@ -16,6 +17,8 @@ from snare_ros.probe import Probe
 from snare_ros.ros_io import image_to_numpy, intrinsics_from_info, msg_to_pose, pose_to_msg
 from snare_ros.sim.geometry import look_at, spherical_eye
 from snare_ros.sim.world import DEFAULT_VANTAGES, WorldConfig
+
+pytestmark = pytest.mark.integration
 
 TOPICS = {"/wrist_camera/color/image_raw": Image, "/wrist_camera/depth/image_raw": Image,
           "/wrist_camera/color/camera_info": CameraInfo, "/wrist_camera/pose": PoseStamped}
@@ -30,6 +33,7 @@ def probe(ros, tmp_path_factory):
         p = Probe()
         for topic, msg_type in TOPICS.items():
             p.subscribe(msg_type, topic, qos.SENSOR)
+        p.subscribe(VantageTable, "/arm/vantages", qos.LATCHED)
         p.moves = ActionClient(p.node, MoveToVantage, "/arm/move_to_vantage")
         p.spin_until(lambda: all(len(p.inbox[t]) >= 3 for t in TOPICS), 60, "three frames on every camera topic")
         yield p
@@ -80,6 +84,13 @@ def test_the_arm_reaches_each_named_vantage(probe, name):
     assert pos_err < 0.01 and orn_err < 2.0
 
 
+def test_the_arm_publishes_its_vantage_table(probe):
+    probe.spin_until(lambda: probe.inbox["/arm/vantages"], 10, "the latched vantage table")
+    table = probe.inbox["/arm/vantages"][-1]
+    assert {v.name: (v.azimuth_deg, v.elevation_deg, v.distance) for v in table.vantages} == {
+        name: (v.azimuth_deg, v.elevation_deg, v.distance) for name, v in DEFAULT_VANTAGES.items()}
+
+
 def test_unreachable_goals_abort_with_a_message_and_the_arm_stays_usable(probe):
     far = move(probe, camera_pose=look_at((1.9, 0.0, 0.4), (2.5, 0.0, 0.0)))
     assert far.status == 6 and not far.result.success  # GoalStatus.STATUS_ABORTED
@@ -114,18 +125,18 @@ def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
         probe.set_parameters("sim", real_time_factor=4.0)
 
 
-@pytest.mark.parametrize("module,arg,message", [
-    ("camera_node", "rate_hz:=-2.0", "rate_hz"),
-    ("camera_node", "width:=0", "width"),
-    ("camera_node", "height:=0", "height"),
-    ("arm_node", "initial_vantage:=nowhere", "unknown vantage point 'nowhere'"),
-    ("arm_node", "vantages.left:=[120.0,50.0]", "parameter 'vantages.left': needs [azimuth_deg"),
-    ("camera_node", "near:=5.0", "need 0 < near < far"),
-    ("sim_node", "scene_file:=/etc/passwd", "parameter 'scene_file': scene file /etc/passwd is outside"),
-    ("sim_node", "use_sim_time:=true", "parameter 'use_sim_time': use_sim_time needs a /clock"),
+@pytest.mark.parametrize("executable,arg,message", [
+    ("camera", "rate_hz:=-2.0", "rate_hz"),
+    ("camera", "width:=0", "width"),
+    ("camera", "height:=0", "height"),
+    ("arm", "initial_vantage:=nowhere", "unknown vantage point 'nowhere'"),
+    ("arm", "vantages.left:=[120.0,50.0]", "vantages.left: needs [azimuth_deg"),
+    ("camera", "near:=5.0", "need 0 < near < far"),
+    ("sim", "scene_file:=/etc/passwd", "parameter 'scene_file': scene file /etc/passwd is outside"),
+    ("sim", "use_sim_time:=true", "parameter 'use_sim_time': use_sim_time needs a /clock"),
 ])
-def test_bad_parameters_give_a_clear_error_not_a_traceback(module, arg, message):
-    done = subprocess.run([sys.executable, "-m", f"snare_ros.{module}", "--ros-args", "-p", arg],
+def test_bad_parameters_give_a_clear_error_not_a_traceback(executable, arg, message):
+    done = subprocess.run([sys.executable, "-m", "snare_ros.executables", executable, "--ros-args", "-p", arg],
                           env=node_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert message in done.stderr and "Traceback" not in done.stderr

@@ -3,6 +3,7 @@
 import time
 
 import pytest
+from rclpy.parameter import Parameter
 
 from snare_ros.sim.world import PHYSICS_HZ, SimWorld
 from snare_ros.sim_node import MAX_LAG_S, SimNode
@@ -49,7 +50,7 @@ def sim_node(ros):
 
 def test_the_sim_clock_catches_up_after_a_stall_at_its_real_time_factor(sim_node):
     """A render holds the GIL for a frame's time; the simulated time it cost is stepped afterwards."""
-    sim_node.real_time_factor = 4.0
+    assert sim_node.set_parameters([Parameter("real_time_factor", value=4.0)])[0].successful
     start = sim_node.world.sim_time
     sim_node.last_tick = time.monotonic() - 0.2
     sim_node.tick()
@@ -60,7 +61,8 @@ def test_the_sim_clock_does_not_catch_up_longer_stalls(sim_node):
     start = sim_node.world.sim_time
     sim_node.last_tick = time.monotonic() - 5.0
     sim_node.tick()
-    assert sim_node.world.sim_time - start == pytest.approx(MAX_LAG_S * sim_node.real_time_factor, abs=0.05)
+    rate = sim_node.settings.value.real_time_factor
+    assert sim_node.world.sim_time - start == pytest.approx(MAX_LAG_S * rate, abs=0.05)
 
 
 def test_a_result_message_gives_its_breakdown_and_a_line_for_people():
