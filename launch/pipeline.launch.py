@@ -16,14 +16,17 @@ from launch_ros.actions import Node
 def generate_launch_description() -> LaunchDescription:
     config = os.path.join(get_package_share_directory("snare_ros"), "config")
     scene = LaunchConfiguration("scene_file")
+    namespace = LaunchConfiguration("namespace")
     return LaunchDescription([
         DeclareLaunchArgument("scene_file", default_value=os.path.join(config, "scenes", "two_blocks.json"),
                               description="JSON scene for the simulated table"),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="namespace of every node (launch_pipeline's --namespace), e.g. robot1"),
         SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(config, "fastdds.xml")),
-        Node(package="snare_ros", executable="sim", output="screen",
+        Node(package="snare_ros", executable="sim", output="screen", namespace=namespace,
              parameters=[os.path.join(config, "sim.yaml"), {"scene_file": scene}]),
-        Node(package="snare_ros", executable="segmenter", output="screen",
+        Node(package="snare_ros", executable="segmenter", output="screen", namespace=namespace,
              parameters=[os.path.join(config, "segmenter.yaml")]),
-        Node(package="snare_ros", executable="grounder", output="screen",
+        Node(package="snare_ros", executable="grounder", output="screen", namespace=namespace,
              parameters=[os.path.join(config, "grounder.yaml")]),
     ])
