@@ -31,7 +31,7 @@ from snare_ros.dataset.snare_format import load_records
 from snare_ros.episodes import SimRobot
 from snare_ros.models import load_grounding_model
 from snare_ros.referent import ReferentSelector, SeenObject, SelectorConfig
-from snare_ros.sim.scene import Scene, SceneObject
+from snare_ros.sim.scene import Scene, SceneError, SceneObject
 from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
 
 SECOND = ("left_high", "right_high", "left", "right", "far_left", "far_right")
@@ -118,6 +118,18 @@ def paired(a: list[bool], b: list[bool]) -> dict:
             "right_only_first": to_right, "right_only_second": to_wrong, "p_mcnemar": round(float(p), 5)}
 
 
+def load_episode(world: SimWorld, record, rng: random.Random, dataset: Path) -> int:
+    """Put the record's objects on the table at random orientations, drawn again while two of them would overlap
+    (the sim refuses such a scene); how many draws were refused."""
+    for refused in range(20):
+        try:
+            world.load_scene(episode_scene(record, rng, dataset))
+            return refused
+        except SceneError:
+            continue
+    raise SceneError(f"no placement of {record.objects} without an overlap in 20 draws")
+
+
 def episode_scene(record, rng: random.Random, dataset: Path) -> Scene:
     yaws = [rng.uniform(-math.pi, math.pi) for _ in record.objects]
     placed = zip(record.objects, (-0.085, 0.085), yaws, strict=True)
@@ -145,9 +157,10 @@ def main() -> None:
     failed = {m.name: 0 for m in METHODS}
     model_s = {m.name: 0.0 for m in METHODS}
     first_count: list[int] = []
+    redrawn = 0
     start = time.monotonic()
     for record in tqdm(episodes, desc="episodes", unit="episode"):
-        world.load_scene(episode_scene(record, rng, args.dataset))
+        redrawn += load_episode(world, record, rng, args.dataset)
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         robot.objects = len(record.objects)
         robot.new_scene()
@@ -163,7 +176,7 @@ def main() -> None:
     world.close()
     n = len(episodes)
     figures = {"episodes": n, "dataset": str(args.dataset), "seed": args.seed,
-               "wall_s": round(time.monotonic() - start), "views_rendered": robot.views,
+               "wall_s": round(time.monotonic() - start), "views_rendered": robot.views, "placements_redrawn": redrawn,
                "render_s_per_episode": round(robot.rendering / n, 3),
                "segmentation_s_per_episode": round(robot.segmentation / n, 3),
                "wrong_candidate_count_share": robot.wrong_count / max(1, robot.views),
