@@ -15,6 +15,8 @@ from pathlib import Path
 from snare_ros.executables import NODES
 
 PIPELINE = ("sim", "segmenter", "grounder")
+# An executable's parameter file is config/<name>.yaml, but for these: sim.yaml holds every bring-up node's.
+PARAMETER_FILES = {"camera": "sim.yaml", "arm": "sim.yaml"}
 
 
 def config_dir() -> Path:
@@ -58,7 +60,7 @@ class ProcessGroup:
     def start(self, executable: str, params: dict | None = None, use_config: bool = True,
               remaps: dict[str, str] | None = None) -> NodeProcess:
         cmd = [*self.prefix, sys.executable, "-m", "snare_ros.executables", executable, "--ros-args"]
-        config = config_dir() / f"{executable}.yaml"
+        config = config_dir() / PARAMETER_FILES.get(executable, f"{executable}.yaml")
         if use_config and config.exists():
             cmd += ["--params-file", str(config)]
         if self.namespace:
