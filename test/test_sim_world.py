@@ -13,11 +13,18 @@ CAN = SceneObject("can", 0.52, 0.12, 0.0, "cylinder", (0.07, 0.07, 0.08), (0.1, 
 
 
 @pytest.fixture(scope="module")
-def world():
+def shared_world():
     w = SimWorld()
     w.load_scene(Scene((BOX, CAN)))
     yield w
     w.close()
+
+
+@pytest.fixture
+def world(shared_world):
+    """The module's world with the arm back at the initial vantage point, whatever the test before did."""
+    shared_world.go_home()
+    return shared_world
 
 
 @pytest.mark.parametrize("name", list(DEFAULT_VANTAGES))
