@@ -28,14 +28,14 @@ from scipy import stats
 from tqdm import tqdm
 
 from snare_ros.dataset.snare_format import load_records
-from snare_ros.episodes import SimRobot
 from snare_ros.models import load_grounding_model
-from snare_ros.referent import ReferentSelector, SeenObject, SelectorConfig
+from snare_ros.referent import ReferentSelector, SelectorConfig
+from snare_ros.robots import SeenObject
+from snare_ros.robots.sim_robot import SimRobot
 from snare_ros.sim.scene import Scene, SceneError, SceneObject
-from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
+from snare_ros.sim.world import SimWorld
 
 SECOND = ("left_high", "right_high", "left", "right", "far_left", "far_right")
-AZIMUTHS = {n: v.azimuth_deg for n, v in DEFAULT_VANTAGES.items()}
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ def main() -> None:
     episodes = [rng.choice(records) for _ in range(args.episodes)]
     models = {h: load_grounding_model(args.checkpoint, head=h) for h in {m.head for m in METHODS}}
     selectors = {m.name: ReferentSelector(models[m.head], SelectorConfig(
-        num_views=m.views, policy=m.policy, second_vantages=SECOND, azimuths=AZIMUTHS), seed=args.seed)
+        num_views=m.views, policy=m.policy, second_vantages=SECOND), seed=args.seed)
         for m in METHODS}
     world = SimWorld()
     robot = SharedViewsRobot(world)

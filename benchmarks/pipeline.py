@@ -28,15 +28,15 @@ import torch
 from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.demo import ensure_dataset, plan_scenes, write_scene
-from snare_ros.episodes import RobotTimes, SimRobot
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.models import load_grounding_model
 from snare_ros.probe import PipelineClient
 from snare_ros.referent import ReferentSelector, SelectorConfig
+from snare_ros.robots.sim_robot import RobotTimes, SimRobot
 from snare_ros.ros_io import stamp_seconds, timings_of
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene
-from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld
+from snare_ros.sim.world import SimWorld
 from snare_ros.timing import STAGES, Timings
 
 PREGRASP_HEIGHT = 0.12  # config/sim.yaml's arm pregrasp_height
@@ -58,7 +58,7 @@ def in_process(requests: list[tuple[Path, str]]) -> list[dict]:
     """Each request answered by the selector over SimRobot, then the pre-grasp; seconds per stage."""
     torch.set_num_threads(1)  # with two, on this loaded 2-core machine, the encoder ran 10-20x slower
     model = load_grounding_model(None, head="lagor")
-    selector = ReferentSelector(model, SelectorConfig(azimuths={n: v.azimuth_deg for n, v in DEFAULT_VANTAGES.items()}))
+    selector = ReferentSelector(model, SelectorConfig())
     world = SimWorld()
     robot = SimRobot(world)
     model.encode_text(["warm up"])  # encoders load lazily: warm up as the grounder does before its first request

@@ -13,4 +13,5 @@ grounder:
     view_timeout: 10.0           # seconds to wait for a segmented view before giving up
     move_timeout: 60.0
     max_expression_chars: 1000
-    seed: 0
+    seed: 0                      # of the random view policy
+    autostart: true              # configure (load the model) and activate at start; false: wait for a lifecycle manager

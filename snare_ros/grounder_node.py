@@ -1,10 +1,11 @@
 """Grounder node: a referring expression in, the chosen object out, after a second look.
 
-Requests come as /snare/ground goals (snare_msgs/action/Ground) and /snare/expression messages; both
+Requests come as snare/ground goals (snare_msgs/action/Ground) and snare/expression messages; both
 join one queue, in the order the grounder takes them, and a worker thread answers them one at a time,
-each with exactly one GroundingResult (published on /snare/referent; a goal also gets it as its result).
-The ROS callbacks only hand requests over; the worker runs the library's ReferentSelector against this
-node's view of the robot (the arm's action, the segmenter's views). On SIGINT/SIGTERM whatever is still
+each with exactly one GroundingResult (published on snare/referent; a goal also gets it as its result).
+The ROS callbacks only hand requests over; the worker runs the library's ReferentSelector against the
+RosRobot adapter (the arm's action and vantage table, the segmenter's views). A lifecycle node: the model
+loads on configure (by itself at start unless autostart is false). On SIGINT/SIGTERM whatever is still
 queued is answered SHUTDOWN before the node stops.
 """
 
@@ -15,54 +16,43 @@ import queue
 import signal
 import threading
 import time
+import traceback
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
-from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.node import Node
-from rclpy.time import Time
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import Image
-from snare_msgs.action import Ground, MoveToVantage
+from snare_msgs.action import Ground
 from snare_msgs.msg import GroundingResult, SegmentedView
 from std_msgs.msg import Header, String
 
 from snare_ros import qos
-from snare_ros.action_client import ThreadSafeActionClient
 from snare_ros.crops import DEFAULT_CROP_SIZE
-from snare_ros.node_runner import ParameterError, declare, run
-from snare_ros.referent import (
-    POLICIES,
-    Answer,
-    Progress,
-    ReferentSelector,
-    RequestError,
-    SeenObject,
-    SelectorConfig,
-    Status,
-    debug_image,
-)
-from snare_ros.requests import SequenceGaps, request_ids, view_problems
-from snare_ros.ros_io import image_to_numpy, numpy_to_image, point, stamp_seconds
-from snare_ros.sim.world import DEFAULT_VANTAGES
-from snare_ros.timing import LookTimes, Timings
-
-SECOND_VANTAGES = ["left_high", "right_high", "left", "right", "far_left", "far_right"]
+from snare_ros.debug_image import debug_image
+from snare_ros.node_runner import ParameterError, run
+from snare_ros.parameters import ConfigParameters, build, described
+from snare_ros.referent import Answer, Progress, ReferentSelector, RequestError, SelectorConfig, Status
+from snare_ros.requests import SequenceGaps, request_ids
+from snare_ros.robots.ros_robot import RosRobot
+from snare_ros.ros_io import image_to_numpy, numpy_to_image, point
 
 
-def check_start_up_settings(settings: dict) -> None:
-    """A policy or vantage name the grounder cannot work with stops start-up (ParameterError: exit 2)."""
-    if settings["policy"] not in POLICIES:
-        raise ParameterError(f"view_policy must be one of {', '.join(POLICIES)}, got {settings['policy']!r}")
-    named = [("initial_vantage", settings["initial_vantage"]), ("fixed_vantage", settings["fixed_vantage"]),
-             *(("second_vantages", name) for name in settings["second_vantages"])]
-    for parameter, name in named:
-        if name not in DEFAULT_VANTAGES:
-            raise ParameterError(f"{parameter}: unknown vantage {name!r} (the arm has {', '.join(DEFAULT_VANTAGES)})")
+@dataclass(frozen=True)
+class GrounderConfig:
+    """The grounder node's own parameters (the selector's are SelectorConfig's)."""
+
+    checkpoint: str = described("", "Grounding checkpoint; empty: the shipped offline model "
+                                "(models/checkpoints/default.pt). A checkpoint names its encoder")
+    model: str = described("lagor", "Grounding head: zero-shot, match or lagor")
+    view_timeout: float = described(10.0, "Longest wait for a segmented view, s", 0.1, 300.0, runtime=True)
+    move_timeout: float = described(60.0, "Longest wait for an arm move, s", 1.0, 600.0, runtime=True)
+    seed: int = described(0, "Seed of the random view policy", 0, 2**31 - 1)
+    autostart: bool = described(True, "Configure (load the model) and activate at start; false: wait for a "
+                                "lifecycle manager")
 
 
 @dataclass
@@ -71,96 +61,126 @@ class Request:
 
     id: int
     text: str
-    settings: dict = field(default_factory=dict)  # this request's own num_views / policy
+    settings: dict = field(default_factory=dict)  # this request's own num_views / view_policy
     goal: ServerGoalHandle | None = None
     answered: threading.Event = field(default_factory=threading.Event)
 
 
-class GrounderNode(Node):
+class GrounderNode(LifecycleNode):
+    """Parameters at construction; the model, the robot and the request interfaces on configure; answers while
+    active. Inactive, it rejects goals and answers topic requests ERROR."""
+
+    NAME = "grounder"
+    CONFIGS = (GrounderConfig, SelectorConfig)
+
     def __init__(self) -> None:
-        super().__init__("grounder")
-        checkpoint = declare(self, "checkpoint", "", "Model checkpoint (empty: the shipped offline model)")
-        head = declare(self, "model", "lagor", "Grounding head: zero-shot, match or lagor")
-        policy = declare(self, "view_policy", "fixed", f"How the next vantage is chosen: {', '.join(POLICIES)}")
-        self.view_timeout = declare(self, "view_timeout", 10.0, "Longest wait for a segmented view, s", 0.1, 300.0)
-        self.move_timeout = declare(self, "move_timeout", 60.0, "Longest wait for an arm move, s", 1.0, 600.0)
-        settings = dict(
-            num_views=declare(self, "num_views", 2, "Most views of the candidates per answer", 1, 8),
-            policy=policy,
-            initial_vantage=declare(self, "initial_vantage", "initial", "Vantage of the first look"),
-            fixed_vantage=declare(self, "fixed_vantage", "left_high", "The fixed policy's second vantage"),
-            second_vantages=tuple(declare(self, "second_vantages", SECOND_VANTAGES,
-                                          "Vantages the random and next-best-view policies choose from")),
-            confidence_threshold=declare(self, "confidence_threshold", 0.6,
-                                         "Below this probability the answer says it is unsure", 0.0, 1.0),
-            stop_confidence=declare(self, "stop_confidence", 0.9,
-                                    "next-best-view answers without moving once this confident", 0.0, 1.0),
-            max_expression_chars=declare(self, "max_expression_chars", 1000, "Longer expressions are cut",
-                                         1, 100000))
-        seed = declare(self, "seed", 0, "Seed of the random view policy", 0, 2**31 - 1)
-        check_start_up_settings(settings)
-        self.settings, self.seed = settings, seed
-        self.add_on_set_parameters_callback(self.on_parameters)
-        self.model = self.load_model(checkpoint, head)
+        super().__init__(self.NAME)
         self.selectors: dict[tuple, ReferentSelector] = {}
-        group = ReentrantCallbackGroup()
-        self.views: deque[tuple[SegmentedView, float]] = deque(maxlen=8)  # with when each arrived
-        self.colours: deque[Image] = deque(maxlen=8)
-        self.seen = threading.Condition()
-        self.create_subscription(SegmentedView, "/snare/objects", self.on_view, qos.SENSOR, callback_group=group)
-        self.create_subscription(Image, "/wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
-                                 qos.SENSOR, callback_group=group)
-        # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
-        self.create_subscription(String, "/snare/expression", self.on_expression, qos.KEEP_EVERY,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
-        self.lost = SequenceGaps()
-        self.result_pub = self.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
-        self.debug_pub = self.create_publisher(Image, "/snare/debug_image", qos.SENSOR)
-        self.arm = ThreadSafeActionClient(self, MoveToVantage, "/arm/move_to_vantage", callback_group=group)
-        self.arm_params = self.create_client(GetParameters, "/arm/get_parameters", callback_group=group)
+        self.config = ConfigParameters(self, GrounderConfig, self.on_grounder_change)
+        self.selector_config = ConfigParameters(self, SelectorConfig, lambda _config, _names: self.selectors.clear())
         self.ids = request_ids(time.time_ns())
         self.taking = threading.RLock()  # one id order = one queue order, whichever callback takes a request
         self.unanswered = 0
         self.requests: queue.Queue[Request | None] = queue.Queue()
         self.stopping = threading.Event()
-        self.ground_server = ActionServer(self, Ground, "/snare/ground", execute_callback=self.execute_goal,
-                                          handle_accepted_callback=self.on_goal,
-                                          goal_callback=lambda _goal: GoalResponse.REJECT if self.stopping.is_set()
-                                          else GoalResponse.ACCEPT,
+        self.active = threading.Event()
+        self.model = None
+        self.robot: RosRobot | None = None
+        self.worker: threading.Thread | None = None
+        self.current: Request | None = None  # the goal the worker has started
+        self.total_time = 0.0
+        self.failure = ""  # why the last configure failed
+        # Held while the model loads: a signal then shuts rclpy down only once the transition is over (the state
+        # machine publishes it, and fails to on a context shut down under it).
+        self.transition = threading.RLock()
+        self.watch_signals()
+
+    def started(self) -> GrounderNode:
+        """Configure and activate now when the autostart parameter says so (ros2 run, the launcher)."""
+        if not self.config.value.autostart:
+            self.get_logger().info("unconfigured: waiting for a lifecycle manager (autostart is false)")
+            return self
+        with self.transition:
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                if self.stopping.is_set():  # SIGINT/SIGTERM while the model loaded
+                    return self
+                raise ParameterError(self.failure)
+            self.trigger_activate()
+        return self
+
+    def on_grounder_change(self, config: GrounderConfig, _names: set[str]) -> None:
+        if self.robot is not None:
+            self.robot.view_timeout, self.robot.move_timeout = config.view_timeout, config.move_timeout
+
+    # Lifecycle transitions.
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        config = self.config.value
+        self.get_logger().info(f"configuring: loading the {config.model} model")
+        try:
+            with self.transition:
+                self.model = self.load_model(config.checkpoint, config.model)
+            if self.stopping.is_set():
+                return TransitionCallbackReturn.FAILURE
+            self.open_interfaces(config)
+        except Exception as err:  # rclpy's lifecycle would swallow it silently
+            self.failure = str(err) if isinstance(err, ParameterError) else f"cannot configure: {err!r}"
+            if not config.autostart or not isinstance(err, ParameterError):
+                self.get_logger().error(f"configure failed: {traceback.format_exc()}")
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def open_interfaces(self, config: GrounderConfig) -> None:
+        """The robot adapter, the publishers and the request interfaces, and the worker that answers."""
+        group = ReentrantCallbackGroup()
+        self.robot = RosRobot(self, group, self.check_running, config.view_timeout, config.move_timeout)
+        self.colours: deque[Image] = deque(maxlen=8)
+        self.lost = SequenceGaps()
+        self.result_pub = self.create_publisher(GroundingResult, "snare/referent", qos.RESULTS)
+        self.debug_pub = self.create_publisher(Image, "snare/debug_image", qos.SENSOR)
+        self.serving = [
+            self.create_subscription(Image, "wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
+                                     qos.SENSOR, callback_group=group),
+            # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
+            self.create_subscription(String, "snare/expression", self.on_expression, qos.KEEP_EVERY,
+                                     callback_group=MutuallyExclusiveCallbackGroup())]
+        self.ground_server = ActionServer(self, Ground, "snare/ground", execute_callback=self.execute_goal,
+                                          handle_accepted_callback=self.on_goal, goal_callback=self.on_new_goal,
                                           cancel_callback=lambda _goal: CancelResponse.ACCEPT,
                                           # Goals are taken one at a time, in arrival order (execute_goal runs
                                           # as an executor task outside this group).
                                           callback_group=MutuallyExclusiveCallbackGroup(), result_timeout=60,
                                           **qos.ACTION_KEEP_EVERY)
-        self.current: Request | None = None  # the goal the worker has started
-        self.total_time = 0.0
-        self.last_view: SegmentedView | None = None
-        self.timings = Timings()  # the current request's, besides the model's (in its Answer)
-        self.settled: Time | None = None  # when the arm came to rest after the last move
+        self.stopping.clear()
         self.worker = threading.Thread(target=self.serve, name="grounder-worker", daemon=True)
         self.worker.start()
-        self.watch_signals()
-        self.get_logger().info(f"ready: {head} head, {settings['num_views']} view(s), {policy} vantage")
 
-    def on_parameters(self, params) -> SetParametersResult:
-        """Selector settings and timeouts change at run time; the next request uses them."""
-        updates = {}
-        for param in params:
-            name = "policy" if param.name == "view_policy" else param.name
-            if name in ("checkpoint", "model", "seed"):
-                return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
-            if name in self.settings:
-                updates[name] = tuple(param.value) if name == "second_vantages" else param.value
-        try:
-            SelectorConfig(**{**self.settings, **updates})
-        except ValueError as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        for param in params:
-            if param.name in ("view_timeout", "move_timeout"):
-                setattr(self, param.name, param.value)
-        self.settings.update(updates)
-        self.selectors = {}
-        return SetParametersResult(successful=True)
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active.set()
+        selector = self.selector_config.value
+        self.get_logger().info(f"ready: {self.config.value.model} head, {selector.num_views} view(s), "
+                               f"{selector.policy} vantage")
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active.clear()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Back to unconfigured: answer what is queued, then drop the model and the request interfaces."""
+        self.close()
+        for subscription in self.serving:
+            self.destroy_subscription(subscription)
+        self.ground_server.destroy()
+        self.destroy_publisher(self.result_pub)
+        self.destroy_publisher(self.debug_pub)
+        self.robot.destroy()
+        self.robot = self.model = None
+        self.selectors.clear()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.close()
+        return TransitionCallbackReturn.SUCCESS
 
     def load_model(self, checkpoint: str, head: str):
         from snare_ros.models import load_grounding_model
@@ -174,16 +194,8 @@ class GrounderNode(Node):
         return model
 
     # Callbacks only hand over.
-    def on_view(self, msg: SegmentedView, info: dict) -> None:
-        problems = view_problems([o.id for o in msg.objects],
-                                 [(o.centroid.x, o.centroid.y, o.centroid.z) for o in msg.objects])
-        if problems:
-            self.get_logger().warning(f"ignoring a view on /snare/objects: {'; '.join(problems)}",
-                                      throttle_duration_sec=5.0)
-            return
-        with self.seen:
-            self.views.append((msg, info["received_timestamp"] * 1e-9))
-            self.seen.notify_all()
+    def on_new_goal(self, _goal) -> GoalResponse:
+        return GoalResponse.ACCEPT if self.active.is_set() and not self.stopping.is_set() else GoalResponse.REJECT
 
     def on_expression(self, msg: String, info: dict) -> None:
         missed = self.lost.missed(info.get("publication_sequence_number"))
@@ -196,7 +208,7 @@ class GrounderNode(Node):
     def on_goal(self, goal: ServerGoalHandle) -> None:
         """Queue an accepted goal; it starts executing when its turn comes (the worker calls execute())."""
         settings = {k: v for k, v in (("num_views", goal.request.num_views),
-                                      ("policy", goal.request.view_policy)) if v}
+                                      ("view_policy", goal.request.view_policy)) if v}
         ahead = self.take(goal.request.expression, settings, goal)
         goal.publish_feedback(Ground.Feedback(stage=Ground.Feedback.STAGE_QUEUED, queued_ahead=ahead))
 
@@ -253,16 +265,19 @@ class GrounderNode(Node):
     def check_running(self, stage: str) -> None:
         if self.stopping.is_set():
             raise RequestError(Status.SHUTDOWN, f"the grounder was stopped before it could answer ({stage})")
+        if not self.active.is_set():
+            raise RequestError(Status.ERROR, f"the grounder is inactive: it answers once activated ({stage})")
 
     def answer(self, request: Request, progress: Progress | None = None) -> Answer:
         """The request's Answer, whatever goes wrong (a failure is an ERROR answer, never the worker's end)."""
         start = time.monotonic()
-        self.last_view, self.timings, self.settled = None, Timings(), None
+        self.robot.start_request()
         try:
             if request.goal is not None and request.goal.is_cancel_requested:
                 raise RequestError(Status.CANCELED, "the client cancelled the goal while it was queued")
             self.check_running("queued")
-            answer = self.selector(request.settings).answer(request.text, self, progress or self.topic_progress)
+            answer = self.selector(request.settings).answer(request.text, self.robot,
+                                                            progress or self.topic_progress)
         except RequestError as failure:
             answer = Answer(expression=request.text, status=failure.status, message=str(failure))
         except Exception as err:  # every request must get its answer
@@ -272,39 +287,24 @@ class GrounderNode(Node):
         return answer
 
     def selector(self, overrides: dict) -> ReferentSelector:
-        """The selector for the current settings plus a goal's own; kept while the arm's vantage table is known."""
+        """The selector for the current settings plus a goal's own (kept: the random policy's draws go on)."""
         key = tuple(sorted(overrides.items()))
-        if key in self.selectors:
-            return self.selectors[key]
-        try:
-            config = SelectorConfig(**{**self.settings, **overrides})
-        except ValueError as err:
-            raise RequestError(Status.ERROR, f"the goal's settings: {err}") from err
-        azimuths = self.vantage_azimuths()
-        selector = ReferentSelector(self.model, replace(config, azimuths=azimuths), self.seed)
-        if azimuths:
-            self.selectors[key] = selector
+        selector = self.selectors.get(key)
+        if selector is None:
+            try:
+                config = build(SelectorConfig, overrides, self.selector_config.value)
+            except ValueError as err:
+                raise RequestError(Status.ERROR, f"the goal's settings: {err}") from err
+            selector = self.selectors[key] = ReferentSelector(self.model, config, self.config.value.seed)
         return selector
-
-    def vantage_azimuths(self) -> dict[str, float]:
-        """Azimuths of the vantage points, from the arm's vantages.<name> parameters ({} if it does not say)."""
-        names = [f"vantages.{n}" for n in [self.settings["initial_vantage"], *self.settings["second_vantages"]]]
-        try:
-            if not self.arm_params.wait_for_service(timeout_sec=self.view_timeout):
-                raise RequestError(Status.ERROR, "its parameter service is not up")
-            reply = self.wait(self.arm_params.call_async(GetParameters.Request(names=names)), 5.0, "the arm")
-        except RequestError as err:
-            self.get_logger().warning(f"the arm's vantage table is not available ({err}): next-best-view "
-                                      "cannot predict views for this request; asking again at the next")
-            return {}
-        return {name.split(".", 1)[1]: float(value.double_array_value[0])
-                for name, value in zip(names, reply.values, strict=True) if len(value.double_array_value) == 3}
 
     def close(self) -> None:
         """Stop: the worker answers whatever is still queued SHUTDOWN (at once, while the node can publish)."""
         self.stopping.set()
-        self.requests.put(None)
-        self.worker.join(timeout=30)
+        if self.worker is not None:
+            self.requests.put(None)
+            self.worker.join(timeout=30)
+            self.worker = None
 
     def watch_signals(self) -> None:
         """SIGINT/SIGTERM: answer the queue first, then shut rclpy down (its own handler would shut it down
@@ -320,68 +320,17 @@ class GrounderNode(Node):
             os.read(read_fd, 1)
             self.get_logger().info(f"stopping: answering {self.requests.qsize()} queued request(s) first")
             self.close()
-            time.sleep(0.5)  # let the last answers leave before the context goes
-            self.context.try_shutdown()
+            with self.transition:
+                time.sleep(0.5)  # let the last answers leave before the context goes
+                self.context.try_shutdown()
 
         threading.Thread(target=on_signal, name="grounder-signals", daemon=True).start()
-    # The Robot protocol of snare_ros.referent, over ROS.
-    def move(self, vantage: str) -> bool:
-        if not self.arm.wait_for_server(timeout_sec=self.view_timeout):
-            raise RequestError(Status.ERROR, "the arm's /arm/move_to_vantage action server is not up")
-        sent = time.monotonic()
-        handle = self.wait(self.arm.send_goal_async(MoveToVantage.Goal(vantage=vantage)), self.move_timeout, "the arm")
-        accepted = time.monotonic()
-        outcome = self.wait(handle.get_result_async(), self.move_timeout, "the arm").result
-        self.timings.arm_wait += accepted - sent + outcome.wait_seconds
-        self.timings.motion += time.monotonic() - accepted - outcome.wait_seconds
-        self.timings.motion_sim_s += outcome.motion_seconds
-        self.settled = Time.from_msg(outcome.settled) if outcome.settled.sec else None
-        if not outcome.success:
-            self.get_logger().warning(f"move to {vantage}: {outcome.message}")
-        return outcome.success
-
-    def look(self) -> list[SeenObject]:
-        called = self.get_clock().now()
-        # A frame captured once the arm came to rest shows this vantage, even one captured before the call.
-        after = called if self.settled is None else self.settled
-        self.settled = None
-        view, delivered = self.next_view(after)
-        LookTimes(called.nanoseconds * 1e-9, stamp_seconds(view.header.stamp), stamp_seconds(view.frame_published),
-                  stamp_seconds(view.frame_received), stamp_seconds(view.segmented), delivered).add_to(self.timings)
-        self.last_view = view
-        return [SeenObject(o.id, image_to_numpy(o.crop), (o.centroid.x, o.centroid.y, o.centroid.z),
-                           (o.box.x_offset, o.box.y_offset, o.box.width, o.box.height)) for o in view.objects]
-
-    def next_view(self, after: Time) -> tuple[SegmentedView, float]:
-        """The first view of a frame captured after `after`, and when it arrived."""
-        deadline = time.monotonic() + self.view_timeout
-        with self.seen:
-            while True:
-                fresh = [v for v in self.views if Time.from_msg(v[0].header.stamp) > after]
-                if fresh:
-                    return fresh[0]
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    raise RequestError(Status.CAMERA_TIMEOUT,
-                                       f"no segmented view arrived on /snare/objects within {self.view_timeout:g} s")
-                self.check_running("looking")
-                self.seen.wait(min(remaining, 0.2))
-
-    def wait(self, future, timeout: float, what: str):
-        done = threading.Event()
-        future.add_done_callback(lambda _f: done.set())
-        deadline = time.monotonic() + timeout
-        while not done.wait(min(0.2, max(0.0, deadline - time.monotonic()))):
-            self.check_running(f"waiting for {what}")
-            if time.monotonic() >= deadline:
-                raise RequestError(Status.ERROR, f"no answer from {what} within {timeout:g} s")
-        return future.result()
 
     # Results.
     def deliver(self, request: Request, answer: Answer) -> GroundingResult:
         """Publish the answer (and its debug image); a failure to publish is logged, never raised."""
         decided = time.monotonic()
-        timings = self.timings.plus(answer.timings)
+        timings = self.robot.timings.plus(answer.timings)
         result = GroundingResult(
             header=Header(frame_id="world", stamp=self.get_clock().now().to_msg()), request_id=request.id,
             received_expression=request.text, expression=answer.expression, status=int(answer.status),
@@ -398,8 +347,8 @@ class GrounderNode(Node):
         try:
             self.result_pub.publish(result)
             self.get_logger().info(f"#{request.id} {answer.expression[:60]!r}: {status}: {answer.message}")
-            if self.last_view is not None:
-                self.publish_debug(answer, self.last_view, status)
+            if self.robot.last_view is not None:
+                self.publish_debug(answer, self.robot.last_view, status)
         except Exception as err:  # a context shutting down under the worker
             print(f"grounder: could not publish the answer to #{request.id}: {err!r}", flush=True)
         with self.taking:
@@ -418,7 +367,7 @@ class GrounderNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run(lambda: [GrounderNode()], argv)
+    return run(lambda: [GrounderNode().started()], argv)
 
 
 if __name__ == "__main__":

@@ -47,10 +47,6 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:
-        if rclpy.ok():
-            raise
-        # SIGINT/SIGTERM while the nodes were being built: rclpy shut the context down under them.
     finally:
         for node in nodes:
             close = getattr(node, "close", None)

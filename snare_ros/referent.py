@@ -1,4 +1,8 @@
-"""The grounder's decisions, without ROS: cleaning expressions, choosing the next vantage, the debug image."""
+"""The grounder's procedure without ROS: clean the expression, look, decide, look again, report.
+
+ReferentSelector runs it over any Robot (snare_ros.robots) with any Model that has the interface below
+(snare_ros.models.GroundingModel does); view policies are in snare_ros.policies.
+"""
 
 from __future__ import annotations
 
@@ -11,14 +15,14 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Protocol
 
-import cv2
 import numpy as np
 
-from snare_ros.dataset.snare_format import NUM_VIEWS
+from snare_ros.parameters import described
+from snare_ros.policies import POLICIES, FixedPolicy, NextBestView, RandomPolicy, Situation, ViewPolicy
+from snare_ros.robots import Robot, SeenObject
 from snare_ros.timing import Timings
 
-VIEW_STEP_DEG = 360.0 / NUM_VIEWS
-POLICIES = ("fixed", "random", "next-best-view")
+SECOND_VANTAGES = ("left_high", "right_high", "left", "right", "far_left", "far_right")
 
 
 class Status(IntEnum):
@@ -69,7 +73,43 @@ def cut_note(text: str, max_chars: int) -> str | None:
     return f"the expression was cut to its first {max_chars} of {length} characters" if length > max_chars else None
 
 
-def known_words(text: str, tokenizer) -> list[str]:
+class Tokenizer(Protocol):
+    unk_token: str
+
+    def tokenize(self, text: str) -> list[str]:
+        """The vocabulary entries that spell text."""
+
+
+class Decision(Protocol):
+    probabilities: np.ndarray  # [M], over the candidates
+    estimated_views: np.ndarray  # [M, N]: each candidate's view (0..7) in each look, -1 without an estimator
+
+    @property
+    def confidence(self) -> float:
+        """The chosen candidate's probability."""
+
+
+class Model(Protocol):
+    """What the selector needs of a grounding model (snare_ros.models.GroundingModel is one)."""
+
+    @property
+    def tokenizer(self) -> Tokenizer:
+        """The text encoder's tokenizer: which words the model can read."""
+
+    def encode_text(self, texts: list[str]) -> np.ndarray:
+        """[T, D] text features."""
+
+    def encode_images(self, crops: list[np.ndarray]) -> np.ndarray:
+        """[K, D] features of square crops."""
+
+    def decide(self, text_feature: np.ndarray, image_features: np.ndarray) -> Decision:
+        """Probabilities over M candidates from text [D] and their views [M, N, D]."""
+
+    def view_gain(self, steps: int) -> float:
+        """What a second view `steps` x 45 degrees from the first adds (next-best-view ranks vantages by it)."""
+
+
+def known_words(text: str, tokenizer: Tokenizer) -> list[str]:
     """The words of text that the text encoder's tokenizer has as one vocabulary entry of two letters or more.
 
     A word the tokenizer must spell in pieces, or cannot spell at all, is one the encoder never learnt as a word;
@@ -81,98 +121,6 @@ def known_words(text: str, tokenizer) -> list[str]:
             and pieces[0] not in unknown]
 
 
-def model_tokenizer(model):
-    """The tokenizer of the model's text encoder: CLIP's own, else the sentence encoder's (MiniLM)."""
-    tokenizer = getattr(model.encoder, "tokenizer", None)
-    if tokenizer is None:
-        from snare_ros.models.encoders import minilm
-
-        tokenizer = minilm().tokenizer
-    return tokenizer
-
-
-def predicted_views(estimated: np.ndarray, seen_azimuth_deg: float, azimuth_deg: float) -> np.ndarray:
-    """Views each candidate would show from a camera at azimuth_deg, given its view estimated at seen_azimuth_deg.
-
-    SimSNARE's view i is the camera at azimuth i*45 degrees in the object's frame, so turning the camera
-    by d degrees about the workspace advances every object's view by d/45.
-    """
-    return np.round(estimated + (azimuth_deg - seen_azimuth_deg) / VIEW_STEP_DEG).astype(int) % NUM_VIEWS
-
-
-@dataclass(frozen=True)
-class VantageChoice:
-    name: str | None
-    reason: str
-
-
-def view_steps_apart(steps: int) -> float:
-    """How far apart two views are, in 45 degree steps: the gain of a view when the model names none."""
-    return float(min(steps % NUM_VIEWS, NUM_VIEWS - steps % NUM_VIEWS))
-
-
-def choose_vantage(policy: str, options: dict[str, float], visited: list[str], current_azimuth_deg: float,
-                   estimated_views: np.ndarray | None, confidence: float, stop_confidence: float,
-                   rng: random.Random, fixed: str,
-                   view_gain: Callable[[int], float] = view_steps_apart) -> VantageChoice:
-    """The next vantage point (name) to look from, or None to answer now.
-
-    options maps vantage names to their azimuths. fixed always takes `fixed`; random picks one not yet
-    visited; next-best-view stops when the answer is already confident enough and otherwise takes the
-    vantage with the most expected gain: for each candidate, the view it would show there is predicted
-    from LaGOR's estimate of its current view (without estimates, from the turn alone), and
-    view_gain(offset) scores that view against the nearest one seen; the shorter move wins ties.
-    """
-    if policy not in POLICIES:
-        raise ValueError(f"view policy must be one of {POLICIES}, got {policy!r}")
-    unvisited = {n: a for n, a in options.items() if n not in visited}
-    if policy == "fixed":
-        return VantageChoice(fixed if fixed not in visited else None, "fixed second vantage")
-    if not unvisited:
-        return VantageChoice(None, "every vantage point visited")
-    if policy == "random":
-        return VantageChoice(rng.choice(sorted(unvisited)), "random vantage")
-    if confidence >= stop_confidence:
-        return VantageChoice(None, f"confident enough after {len(visited)} view(s) ({confidence:.2f})")
-    seen = np.asarray(estimated_views) if estimated_views is not None and (np.asarray(estimated_views) >= 0).all() \
-        else np.zeros((1, 1), int)
-
-    def score(item: tuple[str, float]) -> tuple[float, float]:
-        turn = item[1] - current_azimuth_deg
-        new = predicted_views(seen[:, -1], current_azimuth_deg, item[1])
-        gains = [min(view_gain(int(v - s)) for s in row) for v, row in zip(new, seen, strict=True)]
-        return float(np.mean(gains)), -abs((turn + 180.0) % 360.0 - 180.0)
-
-    best = max(unvisited.items(), key=score)
-    return VantageChoice(best[0], f"next-best-view (expected gain {score(best)[0]:.2f})")
-
-
-def debug_image(rgb: np.ndarray, boxes: dict[int, tuple[int, int, int, int]], probabilities: dict[int, float],
-                chosen: int | None, expression: str, status: str) -> np.ndarray:
-    """The camera image with every candidate's box and probability, the chosen one in green, and the text."""
-    out = np.ascontiguousarray(rgb.copy())
-    for obj_id, (x, y, w, h) in boxes.items():
-        colour = (0, 200, 0) if obj_id == chosen else (230, 160, 0)
-        cv2.rectangle(out, (x, y), (x + w, y + h), colour, 3 if obj_id == chosen else 2)
-        label = f"#{obj_id} p={probabilities.get(obj_id, float('nan')):.2f}"
-        cv2.putText(out, label, (x, max(14, y - 6)), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 2, cv2.LINE_AA)
-    banner = f"{expression[:70]}  [{status}]"
-    cv2.rectangle(out, (0, 0), (out.shape[1], 24), (0, 0, 0), -1)
-    cv2.putText(out, banner.encode("ascii", "replace").decode(), (6, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
-                (255, 255, 255), 1, cv2.LINE_AA)
-    return out
-
-
-@dataclass(frozen=True)
-class SeenObject:
-    """One segmented object in one view: its stable id, masked square crop, world centroid and image box."""
-
-    id: int
-    crop: np.ndarray
-    position: tuple[float, float, float]
-    box: tuple[int, int, int, int]
-
-
 # The stages a progress callback hears of (the words of snare_msgs/action/Ground's STAGE_* constants).
 MOVING, LOOKING, DECIDING = "moving", "looking", "deciding"
 Progress = Callable[[str, list[str]], None]
@@ -180,16 +128,6 @@ Progress = Callable[[str, list[str]], None]
 
 def no_progress(_stage: str, _vantages: list[str]) -> None:
     """The progress callback of a request nobody watches."""
-
-
-class Robot(Protocol):
-    """What the selector needs of a robot: the ROS node and the in-process benchmark both provide it."""
-
-    def move(self, vantage: str) -> bool:
-        """Bring the camera to vantage; False when the arm cannot."""
-
-    def look(self) -> list[SeenObject]:
-        """The objects of the first segmented view taken after the call; RequestError on a silent camera."""
 
 
 @dataclass
@@ -222,29 +160,44 @@ class Observations:
 
 @dataclass(frozen=True)
 class SelectorConfig:
-    num_views: int = 2
-    policy: str = "fixed"
-    initial_vantage: str = "initial"
-    fixed_vantage: str = "left_high"
-    second_vantages: tuple[str, ...] = ("left_high", "right_high")
-    # Azimuths (degrees) of the vantage points, for next-best-view's predictions; unknown ones count as 0.
-    azimuths: dict[str, float] = field(default_factory=dict)
-    confidence_threshold: float = 0.6
-    stop_confidence: float = 0.9
-    max_expression_chars: int = 1000
+    """How the grounder answers: the grounder node's run-time parameters (a goal may bring its own num_views and
+    view_policy)."""
+
+    num_views: int = described(2, "Most views of the candidates per answer (1: the paper's one-view baselines)",
+                               1, 8, runtime=True)
+    policy: str = described("fixed", "How the next vantage is chosen: fixed (fixed_vantage), random (one of "
+                            "second_vantages) or next-best-view", runtime=True, name="view_policy")
+    initial_vantage: str = described("initial", "Vantage of the first look", runtime=True)
+    fixed_vantage: str = described("left_high", "The fixed policy's second vantage", runtime=True)
+    second_vantages: tuple[str, ...] = described(SECOND_VANTAGES, "Vantages the random and next-best-view "
+                                                 "policies choose from", runtime=True)
+    confidence_threshold: float = described(0.6, "Below this probability the answer is UNSURE", 0.0, 1.0,
+                                            runtime=True)
+    stop_confidence: float = described(0.9, "next-best-view answers without moving once this confident", 0.0, 1.0,
+                                       runtime=True)
+    max_expression_chars: int = described(1000, "Longer expressions are cut (the answer says so)", 1, 100000,
+                                          runtime=True)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
             raise ValueError(f"view_policy must be one of {', '.join(POLICIES)}, got {self.policy!r}")
 
 
+def view_policy(config: SelectorConfig, rng: random.Random, view_gain: Callable[[int], float]) -> ViewPolicy:
+    """The policy config.policy names."""
+    if config.policy == "fixed":
+        return FixedPolicy(config.fixed_vantage)
+    if config.policy == "random":
+        return RandomPolicy(rng)
+    return NextBestView(config.stop_confidence, view_gain)
+
+
 class ReferentSelector:
     """The grounder's procedure: look, decide, look again from a chosen vantage, decide, report."""
 
-    def __init__(self, model, config: SelectorConfig, seed: int = 0) -> None:
-        self.model, self.config, self.rng = model, config, random.Random(seed)
-        self.options = {n: config.azimuths.get(n, 0.0) for n in config.second_vantages}
-        self.tokenizer = model_tokenizer(model)
+    def __init__(self, model: Model, config: SelectorConfig, seed: int = 0) -> None:
+        self.model, self.config = model, config
+        self.policy = view_policy(config, random.Random(seed), model.view_gain)
         self.progress: Progress = no_progress
 
     def answer(self, expression: str, robot: Robot, progress: Progress | None = None) -> Answer:
@@ -269,11 +222,14 @@ class ReferentSelector:
         except ExpressionError as err:
             raise RequestError(Status.BAD_EXPRESSION, str(err)) from err
         notes = [note for note in [cut_note(expression, self.config.max_expression_chars)] if note]
-        words = known_words(answer.expression, self.tokenizer)
-        if not self._move(robot, self.config.initial_vantage, answer):
-            notes.append(f"could not go to {self.config.initial_vantage}: first look from where the camera is")
+        words = known_words(answer.expression, self.model.tokenizer)
+        table = robot.vantages()
+        initial = self.config.initial_vantage
+        refusal = self._move(robot, initial, answer, table)
+        if refusal:
+            notes.append(f"could not go to {initial} ({refusal}): first look from where the camera is")
         seen = Observations()
-        self._look(robot, answer, seen, self.config.initial_vantage)
+        self._look(robot, answer, seen, initial)
         features = seen.features
         if not features:
             raise RequestError(Status.NO_OBJECTS, "no object is visible on the table")
@@ -284,20 +240,21 @@ class ReferentSelector:
         self.progress(DECIDING, answer.vantages)
         text = self._timed(answer, "encoding", lambda: self.model.encode_text([answer.expression])[0])
         decision = self._timed(answer, "head", lambda: self.model.decide(text, stack_views(features)))
+        options = {name: table.get(name, 0.0) for name in self.config.second_vantages}
         refused: list[str] = []
         while len(answer.vantages) < self.config.num_views:
-            here = self.config.azimuths.get(answer.vantages[-1], 0.0)
-            choice = choose_vantage(self.config.policy, self.options, answer.vantages + refused,
-                                    here, decision.estimated_views, decision.confidence,
-                                    self.config.stop_confidence, self.rng, self.config.fixed_vantage,
-                                    getattr(self.model, "view_gain", view_steps_apart))
+            choice = self.policy.choose(Situation(options, (*answer.vantages, *refused),
+                                                  table.get(answer.vantages[-1], 0.0), decision.estimated_views,
+                                                  decision.confidence))
             if choice.name is None:
                 notes.append(choice.reason)
                 break
-            if not self._move(robot, choice.name, answer):
+            refusal = self._move(robot, choice.name, answer, table)
+            if refusal:
                 refused.append(choice.name)
                 answer.status = Status.VANTAGE_UNREACHABLE
-                notes.append(f"vantage {choice.name} unreachable: answered from {len(answer.vantages)} view(s)")
+                notes.append(f"vantage {choice.name} unreachable ({refusal}): answered from "
+                             f"{len(answer.vantages)} view(s)")
                 if self.config.policy == "fixed" or len(refused) >= 2:
                     break
                 continue
@@ -312,11 +269,14 @@ class ReferentSelector:
             notes.append("no word of the expression is one the model's text encoder knows")
         answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + notes)
 
-    def _move(self, robot: Robot, vantage: str, answer: Answer) -> bool:
+    def _move(self, robot: Robot, vantage: str, answer: Answer, table: dict[str, float]) -> str | None:
+        """Why the camera could not go to vantage (None when it got there)."""
+        if table and vantage not in table:
+            return f"the arm has no vantage point of that name; it has {', '.join(table)}"
         self.progress(MOVING, answer.vantages)
         tick = time.monotonic()
         try:
-            return robot.move(vantage)
+            return None if robot.move(vantage) else "the arm could not reach it"
         finally:
             answer.motion_time += time.monotonic() - tick
 

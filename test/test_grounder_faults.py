@@ -10,26 +10,26 @@ from std_msgs.msg import String
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.probe import PipelineClient, nearest_object
 
+pytestmark = pytest.mark.integration
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 SIM = {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0}
 ANSWERED = (Result.STATUS_OK, Result.STATUS_UNSURE)
 
 
 @pytest.fixture(scope="module")
-def processes(ros, tmp_path_factory):
-    with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
-        group.start("sim", SIM)
-        group.start("segmenter")
-        group.start("grounder", {"view_timeout": 20.0})
-        yield group
+def running(ros, tmp_path_factory, start_pipeline):
+    with start_pipeline(tmp_path_factory.mktemp("logs"), "fault_test", grounder={"view_timeout": 20.0}) as started:
+        yield started
 
 
 @pytest.fixture(scope="module")
-def client(processes):
-    client = PipelineClient("fault_test")
-    client.wait_ready()
-    yield client
-    client.close()
+def processes(running):
+    return running.group
+
+
+@pytest.fixture(scope="module")
+def client(running):
+    return running.client
 
 
 def process(group: ProcessGroup, name: str):

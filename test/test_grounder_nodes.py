@@ -10,10 +10,11 @@ from snare_msgs.action import Ground
 from snare_msgs.msg import GroundingResult as Result
 from std_msgs.msg import String
 
-from snare_ros.launcher import ProcessGroup, config_dir
+from snare_ros.launcher import config_dir
 from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.sim.scene import Scene, SceneObject
 
+pytestmark = pytest.mark.integration
 TWO_BLOCKS = str(config_dir() / "scenes" / "two_blocks.json")
 
 
@@ -24,21 +25,29 @@ def scene_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def processes(ros, tmp_path_factory, scene_dir):
-    with ProcessGroup(tmp_path_factory.mktemp("logs")) as group:
-        group.start("sim", {"scene_file": TWO_BLOCKS, "real_time_factor": 4.0, "rate_hz": 5.0,
-                            "scene_dirs": [str(config_dir() / "scenes"), str(scene_dir)]})
-        group.start("segmenter")
-        group.start("grounder", {"view_timeout": 30.0})
-        yield group
+def running(ros, tmp_path_factory, scene_dir, start_pipeline):
+    scene_dirs = [str(config_dir() / "scenes"), str(scene_dir)]
+    with start_pipeline(tmp_path_factory.mktemp("logs"), "grounder_test", sim={"scene_dirs": scene_dirs},
+                        grounder={"view_timeout": 30.0}) as started:
+        yield started
 
 
 @pytest.fixture(scope="module")
-def pipeline(processes):
-    client = PipelineClient("grounder_test")
-    client.wait_ready()
-    yield client
-    client.close()
+def processes(running):
+    return running.group
+
+
+@pytest.fixture
+def pipeline(running):
+    """The module's client, its feedback cleared (every test restores the parameters it changes)."""
+    running.client.feedback.clear()
+    return running.client
+
+
+@pytest.fixture
+def two_blocks(pipeline) -> dict[str, dict]:
+    """The two-blocks scene on the table, whatever an earlier test left there; its ground truth."""
+    return pipeline.load_scene(TWO_BLOCKS)
 
 
 def spin_for(client: PipelineClient, seconds: float) -> None:
@@ -52,15 +61,17 @@ def ask(client: PipelineClient, *expressions: str, timeout: float = 120.0, **set
     answers = client.ask(*expressions, timeout=timeout, **settings)
     # ROS 2 strings end at a NUL: rclpy cuts the text in the sender.
     assert [a.received_expression for a in answers] == [t.split("\x00")[0] for t in expressions]
-    ids = [a.request_id for a in answers]
-    client.spin_until(lambda: ids[-1] in [r.request_id for r in client.results], 10, "the answers on the topic")
-    spin_for(client, 0.5)
-    assert client.results[-len(expressions):] == answers
+    ids = {a.request_id for a in answers}
+
+    def on_topic() -> list[Result]:
+        return [r for r in client.results if r.request_id in ids]
+    client.spin_until(lambda: len(on_topic()) >= len(answers), 10, "the answers on the topic")
+    assert on_topic() == answers  # once each, in order
     return answers
 
 
-def test_an_obvious_expression_selects_the_right_object_and_the_gripper_ends_above_it(pipeline):
-    truth = pipeline.load_scene(TWO_BLOCKS)
+def test_an_obvious_expression_selects_the_right_object_and_the_gripper_ends_above_it(pipeline, two_blocks):
+    truth = two_blocks
     red, blue = ask(pipeline, "the red box", "the blue can")
     for result, expected in ((red, "red_box"), (blue, "blue_can")):
         assert result.status in (Result.STATUS_OK, Result.STATUS_UNSURE), result.message
@@ -88,8 +99,7 @@ def test_expressions_with_nothing_to_ground_get_a_clear_status(pipeline, text, s
     assert result.status == status and "expression" in result.message and result.chosen_id == 0
 
 
-def test_long_and_odd_expressions_are_answered(pipeline):
-    pipeline.load_scene(TWO_BLOCKS)
+def test_long_and_odd_expressions_are_answered(pipeline, two_blocks):
     long, odd = ask(pipeline, "the red box " * 834, "the 🍺 red\u200b box\x07")
     assert len("the red box " * 834) >= 10000
     for result in (long, odd):
@@ -99,7 +109,7 @@ def test_long_and_odd_expressions_are_answered(pipeline):
     assert "\x07" not in odd.expression and "\u200b" not in odd.expression and "cut" not in odd.message
 
 
-def test_text_with_no_word_the_model_knows_is_unsure_and_says_why(pipeline):
+def test_text_with_no_word_the_model_knows_is_unsure_and_says_why(pipeline, two_blocks):
     for result in ask(pipeline, "42", "红色的盒子", "красная коробка"):
         assert result.status == Result.STATUS_UNSURE and "no word of the expression" in result.message
         assert result.chosen_id in result.candidate_ids  # still the best guess, for the arm to show
@@ -118,8 +128,8 @@ def test_no_object_and_a_single_object(pipeline, scene_dir):
     assert nearest_object(truth, single.chosen_position) == "mug" and list(single.probabilities) == [1.0]
 
 
-def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline):
-    truth = pipeline.load_scene(TWO_BLOCKS)
+def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline, two_blocks):
+    truth = two_blocks
     pipeline.set_parameters("grounder", fixed_vantage="behind_the_moon")
     try:
         (result,) = ask(pipeline, "the red box")
@@ -130,8 +140,7 @@ def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline):
     assert nearest_object(truth, result.chosen_position) == "red_box"
 
 
-def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipeline):
-    pipeline.load_scene(TWO_BLOCKS)
+def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipeline, two_blocks):
     pipeline.set_parameters("grounder", view_timeout=3.0)
     pipeline.set_parameters("camera", rate_hz=0.01)
     try:
@@ -144,9 +153,7 @@ def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipe
     assert after.status in (Result.STATUS_OK, Result.STATUS_UNSURE)
 
 
-def test_goals_see_their_stages_and_can_be_cancelled_queued_or_running(pipeline):
-    pipeline.load_scene(TWO_BLOCKS)
-    pipeline.feedback.clear()
+def test_goals_see_their_stages_and_can_be_cancelled_queued_or_running(pipeline, two_blocks):
     running, queued, after = pipeline.send("the red box", "the blue can", "the blue can")
     queued_cancel = queued.cancel_goal_async()
     pipeline.spin_until(lambda: any(f.stage == "moving" for f in pipeline.feedback), 60, "the first move")
@@ -164,20 +171,19 @@ def test_goals_see_their_stages_and_can_be_cancelled_queued_or_running(pipeline)
     assert ["initial"] in [list(f.vantage_points) for f in pipeline.feedback if f.stage == "deciding"]
 
 
-def test_a_goal_brings_its_own_settings(pipeline):
-    pipeline.load_scene(TWO_BLOCKS)
+def test_a_goal_brings_its_own_settings(pipeline, two_blocks):
     (one,) = ask(pipeline, "the red box", num_views=1)
     (bad,) = ask(pipeline, "the red box", view_policy="greedy")
     assert one.num_views == 1 and one.status in (Result.STATUS_OK, Result.STATUS_UNSURE)
     assert bad.status == Result.STATUS_ERROR and "the goal's settings" in bad.message and "greedy" in bad.message
 
 
-def test_views_with_unusable_objects_are_ignored_with_a_warning(pipeline, processes):
+def test_views_with_unusable_objects_are_ignored_with_a_warning(pipeline, processes, two_blocks):
     from snare_msgs.msg import SegmentedObject, SegmentedView
 
     from snare_ros import qos
 
-    truth = pipeline.load_scene(TWO_BLOCKS)
+    truth = two_blocks
     bad = pipeline.node.create_publisher(SegmentedView, "/snare/objects", qos.RESULTS)
     objects = [SegmentedObject(id=7), SegmentedObject(id=7), SegmentedObject(id=0)]
     objects[1].centroid.x = float("nan")
@@ -193,8 +199,7 @@ def test_views_with_unusable_objects_are_ignored_with_a_warning(pipeline, proces
     assert "id 0" in log and "not finite" in log
 
 
-def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline):
-    pipeline.load_scene(TWO_BLOCKS)
+def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline, two_blocks):
     pipeline.set_parameters("arm", pregrasp=False)
     pipeline.set_parameters("grounder", num_views=1)
     try:
@@ -231,12 +236,56 @@ def test_bad_grounder_parameters_and_checkpoints_stop_start_up_with_a_message(tm
     broken = tmp_path / "broken.pt"
     broken.write_bytes(b"not a checkpoint")
     for arg, message in ((f"checkpoint:={broken}", str(broken)), ("view_policy:=greedy", "view_policy"),
-                         ("model:=transformer", "head"), ("fixed_vantage:=behind_the_moon", "behind_the_moon")):
+                         ("model:=transformer", "head"), ("num_views:=0", "num_views")):
         done = subprocess.run([sys.executable, "-m", "snare_ros.grounder_node", "--ros-args", "-p", arg],
                               env=node_env(), capture_output=True, text=True, timeout=120)
         assert done.returncode == 2, done.stderr[-2000:]
         assert message in done.stderr and "Traceback" not in done.stderr
         assert len([line for line in done.stderr.splitlines() if line.startswith("error:")]) == 1
+
+
+def test_with_autostart_off_the_grounder_waits_for_a_lifecycle_manager(pipeline, tmp_path):
+    """A second grounder in a namespace of its own, beside the pipeline's: unconfigured until a lifecycle manager
+    configures it, then inactive (requests answered ERROR), then answering."""
+    from lifecycle_msgs.msg import State, Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+
+    from snare_ros import qos
+    from snare_ros.launcher import ProcessGroup
+
+    ns = "/lifecycle_test"
+    node = pipeline.node
+    get_state = node.create_client(GetState, f"{ns}/grounder/get_state")
+    change_state = node.create_client(ChangeState, f"{ns}/grounder/change_state")
+    results = pipeline.subscribe(Result, f"{ns}/snare/referent", qos.KEEP_EVERY)
+    expressions = node.create_publisher(String, f"{ns}/snare/expression", qos.KEEP_EVERY)
+
+    def state() -> int:
+        return pipeline.wait_future(get_state.call_async(GetState.Request()), 30, "the state").current_state.id
+
+    def transition(transition_id: int) -> None:
+        reply = pipeline.wait_future(change_state.call_async(ChangeState.Request(
+            transition=Transition(id=transition_id))), 120, f"transition {transition_id}")
+        assert reply.success
+
+    def answer_to(text: str) -> Result:
+        count = len(results)
+        expressions.publish(String(data=text))
+        pipeline.spin_until(lambda: len(results) > count, 30, "the answer")
+        return results[-1]
+
+    with ProcessGroup(tmp_path) as group:
+        group.start("grounder", {"autostart": False}, remaps={"__ns": ns})
+        pipeline.spin_until(get_state.service_is_ready, 60, "the second grounder's lifecycle services")
+        assert state() == State.PRIMARY_STATE_UNCONFIGURED
+        transition(Transition.TRANSITION_CONFIGURE)
+        assert state() == State.PRIMARY_STATE_INACTIVE
+        pipeline.spin_until(lambda: expressions.get_subscription_count() > 0, 30, "its expression subscription")
+        inactive = answer_to("the red box")
+        assert inactive.status == Result.STATUS_ERROR and "inactive" in inactive.message
+        transition(Transition.TRANSITION_ACTIVATE)
+        assert answer_to("!?").status == Result.STATUS_BAD_EXPRESSION
+        assert group.stop() == {"grounder": 0}
 
 
 def unique_nonsense(client: int, i: int) -> str:

@@ -1,27 +1,32 @@
-"""The shared node runner: a signal that arrives while nodes are still being built is a clean shutdown."""
+"""The shared node runner with the slowest start-up: a grounder stopped while it loads its model exits cleanly."""
 
+import signal
 import subprocess
 import sys
+import time
 
-SCRIPT = """
-import rclpy
-from rclpy.node import Node
-from std_msgs.msg import String
-from snare_ros.node_runner import run
+import pytest
 
-def make_nodes():
-    node = Node("half_built")
-    # What rclpy's SIGINT handler does when Ctrl-C lands while C code runs in a slow start-up (the grounder
-    # loading its model): the context is shut down before Python sees a KeyboardInterrupt.
-    rclpy.shutdown()
-    node.create_subscription(String, "/snare/expression", lambda msg: None, 10)
-    return [node]
+from snare_ros.launcher import node_env
 
-raise SystemExit(run(make_nodes, []))
-"""
+pytestmark = pytest.mark.integration
 
 
-def test_a_signal_during_start_up_exits_cleanly():
-    done = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr
-    assert "Traceback" not in done.stderr
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_the_grounder_configures_exits_cleanly(tmp_path, sig):
+    log = tmp_path / "grounder.log"
+    with log.open("w") as out:
+        process = subprocess.Popen([sys.executable, "-m", "snare_ros.grounder_node"], env=node_env(), stdout=out,
+                                   stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 60
+        while "configuring: loading" not in log.read_text():
+            assert time.monotonic() < deadline and process.poll() is None, log.read_text()
+            time.sleep(0.05)
+        process.send_signal(sig)
+        assert process.wait(60) == 0, log.read_text()
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert "Traceback" not in log.read_text() and "ready:" not in log.read_text()

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from snare_ros.referent import cut_note, known_words, model_tokenizer
+from snare_ros.referent import cut_note, known_words
 from snare_ros.requests import REQUESTS_PER_MS, SequenceGaps, request_ids, view_problems
 
 
@@ -58,7 +58,7 @@ def test_a_cut_is_said_only_when_there_was_one():
 def tokenizer():
     from snare_ros.models import load_grounding_model
 
-    return model_tokenizer(load_grounding_model())
+    return load_grounding_model().tokenizer
 
 
 @pytest.mark.parametrize("text,words", [

@@ -1,7 +1,7 @@
-"""Robot episodes in one process: the simulated Panda, the segmenter and the selector, without ROS.
+"""The robot in one process: the simulated Panda and the segmenter, without ROS.
 
-The nodes run the same library code across processes; this is the fast path for the robot-episode
-benchmark and for tests of the selector against the real simulator.
+The nodes run the same library code across processes (robots.ros_robot); this is the fast path for the
+robot-episode benchmarks and for tests of the selector against the real simulator.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import time
 from dataclasses import dataclass, field
 
 from snare_ros.perception import ObjectTracker, Segmenter
-from snare_ros.referent import SeenObject
+from snare_ros.robots import SeenObject
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.world import SimWorld
 from snare_ros.timing import Timings
@@ -26,7 +26,7 @@ class RobotTimes(Timings):
 
 
 class SimRobot:
-    """The Robot protocol of snare_ros.referent over an in-process SimWorld and Segmenter."""
+    """The Robot protocol over an in-process SimWorld and Segmenter."""
 
     def __init__(self, world: SimWorld, segmenter: Segmenter | None = None, tolerance_m: float = 0.04) -> None:
         self.world = world
@@ -38,6 +38,9 @@ class SimRobot:
         """Forget object ids and timings: the next look starts a new episode."""
         self.tracker.reset()
         self.times = RobotTimes()
+
+    def vantages(self) -> dict[str, float]:
+        return {name: vantage.azimuth_deg for name, vantage in self.world.config.vantages.items()}
 
     def move(self, vantage: str) -> bool:
         tick = time.monotonic()

@@ -1,0 +1,31 @@
+"""What the grounder's procedure needs of a robot, and the robots that provide it: SimRobot in-process
+(robots.sim_robot: the benchmarks, tests against the simulator) and RosRobot over ROS (robots.ros_robot: the
+grounder node). This module imports neither, so the selector needs neither pybullet nor rclpy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    """One segmented object in one view: its stable id, masked square crop, world centroid and image box."""
+
+    id: int
+    crop: np.ndarray
+    position: tuple[float, float, float]
+    box: tuple[int, int, int, int]
+
+
+class Robot(Protocol):
+    def vantages(self) -> dict[str, float]:
+        """The arm's named vantage points with their azimuths (degrees); {} while the arm has not said."""
+
+    def move(self, vantage: str) -> bool:
+        """Bring the camera to vantage; False when the arm cannot."""
+
+    def look(self) -> list[SeenObject]:
+        """The objects of the first segmented view taken after the call; RequestError on a silent camera."""

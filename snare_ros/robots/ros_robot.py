@@ -1,0 +1,134 @@
+"""The robot over ROS: the arm's action and vantage table, the segmenter's views (what the grounder node drives).
+
+Every wait checks `check(stage)` a few times a second, so that a node stopping (or a goal cancelled) ends the
+request at once with the RequestError that check raises.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+from rclpy.callback_groups import CallbackGroup
+from rclpy.node import Node
+from rclpy.time import Time
+from snare_msgs.action import MoveToVantage
+from snare_msgs.msg import SegmentedView, VantageTable
+
+from snare_ros import qos
+from snare_ros.action_client import ThreadSafeActionClient
+from snare_ros.referent import RequestError, Status
+from snare_ros.requests import view_problems
+from snare_ros.robots import SeenObject
+from snare_ros.ros_io import image_to_numpy, stamp_seconds
+from snare_ros.timing import LookTimes, Timings
+
+Check = Callable[[str], None]
+ARM_ACTION = "arm/move_to_vantage"
+VIEWS = "snare/objects"
+
+
+class RosRobot:
+    """The Robot protocol over the arm (arm/move_to_vantage, arm/vantages) and the segmenter (snare/objects).
+
+    It keeps the current request's timings, the view it last looked at (for the debug image) and when the arm
+    last came to rest; start_request() clears them.
+    """
+
+    def __init__(self, node: Node, group: CallbackGroup, check: Check, view_timeout: float,
+                 move_timeout: float) -> None:
+        self.node, self.check = node, check
+        self.view_timeout, self.move_timeout = view_timeout, move_timeout
+        self.views: deque[tuple[SegmentedView, float]] = deque(maxlen=8)  # with when each arrived
+        self.seen = threading.Condition()
+        self.table: dict[str, float] = {}
+        self.views_topic = node.resolve_topic_name(VIEWS)
+        self.subscriptions = [
+            node.create_subscription(SegmentedView, VIEWS, self.on_view, qos.SENSOR, callback_group=group),
+            node.create_subscription(VantageTable, "arm/vantages", self.on_table, qos.LATCHED, callback_group=group)]
+        self.arm = ThreadSafeActionClient(node, MoveToVantage, ARM_ACTION, callback_group=group)
+        self.timings = Timings()
+        self.last_view: SegmentedView | None = None
+        self.settled: Time | None = None  # when the arm came to rest after the last move
+
+    def destroy(self) -> None:
+        for subscription in self.subscriptions:
+            self.node.destroy_subscription(subscription)
+        self.arm.destroy()
+
+    def start_request(self) -> None:
+        self.timings, self.last_view, self.settled = Timings(), None, None
+
+    def on_view(self, msg: SegmentedView, info: dict) -> None:
+        problems = view_problems([o.id for o in msg.objects],
+                                 [(o.centroid.x, o.centroid.y, o.centroid.z) for o in msg.objects])
+        if problems:
+            self.node.get_logger().warning(f"ignoring a view on {self.views_topic}: {'; '.join(problems)}",
+                                           throttle_duration_sec=5.0)
+            return
+        with self.seen:
+            self.views.append((msg, info["received_timestamp"] * 1e-9))
+            self.seen.notify_all()
+
+    def on_table(self, msg: VantageTable) -> None:
+        self.table = {v.name: v.azimuth_deg for v in msg.vantages}
+        self.node.get_logger().info(f"the arm's vantage points: {', '.join(self.table)}")
+
+    def vantages(self) -> dict[str, float]:
+        return dict(self.table)
+
+    def move(self, vantage: str) -> bool:
+        if not self.arm.wait_for_server(timeout_sec=self.view_timeout):
+            raise RequestError(Status.ERROR,
+                               f"the arm's {self.node.resolve_topic_name(ARM_ACTION)} action server is not up")
+        sent = time.monotonic()
+        handle = self.wait(self.arm.send_goal_async(MoveToVantage.Goal(vantage=vantage)), self.move_timeout,
+                           "the arm")
+        accepted = time.monotonic()
+        outcome = self.wait(handle.get_result_async(), self.move_timeout, "the arm").result
+        self.timings.arm_wait += accepted - sent + outcome.wait_seconds
+        self.timings.motion += time.monotonic() - accepted - outcome.wait_seconds
+        self.timings.motion_sim_s += outcome.motion_seconds
+        self.settled = Time.from_msg(outcome.settled) if outcome.settled.sec else None
+        if not outcome.success:
+            self.node.get_logger().warning(f"move to {vantage}: {outcome.message}")
+        return outcome.success
+
+    def look(self) -> list[SeenObject]:
+        called = self.node.get_clock().now()
+        # A frame captured once the arm came to rest shows this vantage, even one captured before the call.
+        after = called if self.settled is None else self.settled
+        self.settled = None
+        view, delivered = self.next_view(after)
+        LookTimes(called.nanoseconds * 1e-9, stamp_seconds(view.header.stamp), stamp_seconds(view.frame_published),
+                  stamp_seconds(view.frame_received), stamp_seconds(view.segmented), delivered).add_to(self.timings)
+        self.last_view = view
+        return [SeenObject(o.id, image_to_numpy(o.crop), (o.centroid.x, o.centroid.y, o.centroid.z),
+                           (o.box.x_offset, o.box.y_offset, o.box.width, o.box.height)) for o in view.objects]
+
+    def next_view(self, after: Time) -> tuple[SegmentedView, float]:
+        """The first view of a frame captured after `after`, and when it arrived."""
+        deadline = time.monotonic() + self.view_timeout
+        with self.seen:
+            while True:
+                fresh = [v for v in self.views if Time.from_msg(v[0].header.stamp) > after]
+                if fresh:
+                    return fresh[0]
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise RequestError(Status.CAMERA_TIMEOUT, f"no segmented view arrived on {self.views_topic} "
+                                       f"within {self.view_timeout:g} s")
+                self.check("looking")
+                self.seen.wait(min(remaining, 0.2))
+
+    def wait(self, future, timeout: float, what: str):
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        deadline = time.monotonic() + timeout
+        while not done.wait(min(0.2, max(0.0, deadline - time.monotonic()))):
+            self.check(f"waiting for {what}")
+            if time.monotonic() >= deadline:
+                raise RequestError(Status.ERROR, f"no answer from {what} within {timeout:g} s")
+        return future.result()
