@@ -67,10 +67,11 @@ VantageConfig = dataclasses.make_dataclass(
 class ArmNode(Node):
     """Drives the simulated Panda; a real robot replaces it with a MoveIt-backed server of the same action."""
 
+    NAME = "arm"
     CONFIGS = (ArmConfig, VantageConfig)
 
     def __init__(self, world: SimWorld) -> None:
-        super().__init__("arm")
+        super().__init__(self.NAME)
         self.world = world
         self.settings = ConfigParameters(self, ArmConfig)
         self.vantage_pub = self.create_publisher(VantageTable, "~/vantages", qos.LATCHED)

@@ -21,13 +21,21 @@ from snare_ros.sim_node import SimNode
 SIM_TIME_REASON = "use_sim_time needs a /clock and nothing publishes one here: every stamp would stay at zero"
 
 
-def run_with_world(drivers: list[type[Node]], argv: list[str] | None = None) -> int:
-    """Run SimNode and the given driver node classes (camera, arm) around one new SimWorld."""
+# The nodes each executable hosts around one world (config/sim.yaml holds all of their parameters).
+HOSTED_NODES: dict[str, tuple[type[Node], ...]] = {
+    "sim": (SimNode, ArmNode, CameraNode),
+    "camera": (SimNode, CameraNode),
+    "arm": (SimNode, ArmNode),
+}
+
+
+def run_with_world(node_types: tuple[type[Node], ...], argv: list[str] | None = None) -> int:
+    """Run the given node classes (SimNode and drivers) around one new SimWorld."""
 
     def nodes() -> list[Node]:
         world = SimWorld()
         built = []
-        for make in (SimNode, *drivers):
+        for make in node_types:
             node = make(world)
             built.append(node)
             if node.get_parameter("use_sim_time").value:
@@ -47,15 +55,14 @@ def refuse_sim_time(params) -> SetParametersResult:
 
 def sim_main(argv: list[str] | None = None) -> int:
     """The `sim` executable: sim, camera and arm nodes on one world."""
-    return run_with_world([ArmNode, CameraNode], argv)
+    return run_with_world(HOSTED_NODES["sim"], argv)
 
 
 def camera_main(argv: list[str] | None = None) -> int:
     """The `camera` executable: the camera and a sim node on a private world."""
-    return run_with_world([CameraNode], argv)
+    return run_with_world(HOSTED_NODES["camera"], argv)
 
 
 def arm_main(argv: list[str] | None = None) -> int:
     """The `arm` executable: the arm and a sim node on a private world."""
-    return run_with_world([ArmNode], argv)
-
+    return run_with_world(HOSTED_NODES["arm"], argv)

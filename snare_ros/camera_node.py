@@ -36,10 +36,11 @@ class CameraConfig:
 class CameraNode(Node):
     """Publishes what the wrist camera of a SimWorld sees; a real robot replaces it with its camera driver."""
 
+    NAME = "camera"
     CONFIGS = (CameraConfig,)
 
     def __init__(self, world: SimWorld) -> None:
-        super().__init__("camera")
+        super().__init__(self.NAME)
         self.world = world
         self.wake = threading.Event()  # a change (a new rate) or close() ends the wait for the next frame
         self.settings = ConfigParameters(self, CameraConfig, on_change=lambda _config, _changed: self.wake.set())

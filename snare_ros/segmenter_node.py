@@ -57,10 +57,11 @@ class SegmenterNodeConfig:
 class SegmenterNode(Node):
     """Camera frames in, one SegmentedView per processed frame out; /segmenter/reset forgets the ids."""
 
+    NAME = "segmenter"
     CONFIGS = (SegmenterNodeConfig, SegmenterConfig)
 
     def __init__(self) -> None:
-        super().__init__("segmenter")
+        super().__init__(self.NAME)
         self.tracker_lock = threading.Lock()
         self.settings = ConfigParameters(self, SegmenterNodeConfig, on_change=self.on_change)
         config = self.settings.value

@@ -41,10 +41,11 @@ class SimConfig:
 class SimNode(Node):
     """Steps physics on the simulator's own clock and loads scenes given by the scene_file parameter."""
 
+    NAME = "sim"
     CONFIGS = (SimConfig,)
 
     def __init__(self, world: SimWorld) -> None:
-        super().__init__("sim")
+        super().__init__(self.NAME)
         self.world = world
         self.truth_pub = self.create_publisher(String, "sim/ground_truth", qos.LATCHED)
         self.create_service(Trigger, "~/reset", self.handle_reset)

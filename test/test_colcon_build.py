@@ -8,14 +8,15 @@ from pathlib import Path
 
 import pytest
 
+from snare_ros.bringup import HOSTED_NODES
 from snare_ros.probe import Probe
 
 pytestmark = pytest.mark.integration
 
 REPO = Path(__file__).resolve().parent.parent
 VENV = Path(sys.prefix)
-# What each executable brings up: the camera and the arm each come with a sim node of their own (bringup.py).
-EXECUTABLES = {"sim": {"sim", "camera", "arm"}, "camera": {"sim", "camera"}, "arm": {"sim", "arm"},
+# What each executable brings up: the camera and the arm each come with a sim node of their own.
+EXECUTABLES = {**{exe: {node.NAME for node in nodes} for exe, nodes in HOSTED_NODES.items()},
                "segmenter": {"segmenter"}, "grounder": {"grounder"}}
 
 
