@@ -137,6 +137,9 @@ def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline, two_
         pipeline.set_parameters("grounder", fixed_vantage="left_high")
     assert result.status == Result.STATUS_VANTAGE_UNREACHABLE
     assert "behind_the_moon unreachable" in result.message and result.num_views == 1
+    # Named from the table the arm publishes on arm/vantages, without asking the arm to move there.
+    names = result.message.split("the arm has no vantage point of that name; it has ", 1)[1].split(")")[0]
+    assert {"initial", "left_high", "far_right"} <= set(names.split(", "))
     assert nearest_object(truth, result.chosen_position) == "red_box"
 
 
@@ -246,7 +249,8 @@ def test_bad_grounder_parameters_and_checkpoints_stop_start_up_with_a_message(tm
 
 def test_with_autostart_off_the_grounder_waits_for_a_lifecycle_manager(pipeline, tmp_path):
     """A second grounder in a namespace of its own, beside the pipeline's: unconfigured until a lifecycle manager
-    configures it, then inactive (requests answered ERROR), then answering."""
+    configures it, then inactive (requests answered ERROR), answering once active, back to unconfigured on
+    cleanup."""
     from lifecycle_msgs.msg import State, Transition
     from lifecycle_msgs.srv import ChangeState, GetState
 
@@ -285,6 +289,11 @@ def test_with_autostart_off_the_grounder_waits_for_a_lifecycle_manager(pipeline,
         assert inactive.status == Result.STATUS_ERROR and "inactive" in inactive.message
         transition(Transition.TRANSITION_ACTIVATE)
         assert answer_to("!?").status == Result.STATUS_BAD_EXPRESSION
+        transition(Transition.TRANSITION_DEACTIVATE)
+        assert answer_to("!?").status == Result.STATUS_ERROR
+        transition(Transition.TRANSITION_CLEANUP)
+        assert state() == State.PRIMARY_STATE_UNCONFIGURED
+        pipeline.spin_until(lambda: expressions.get_subscription_count() == 0, 30, "its subscription to go")
         assert group.stop() == {"grounder": 0}
 
 
