@@ -1,4 +1,4 @@
-"""Running nodes the same way in every executable: declared parameters, clean shutdown on SIGINT/SIGTERM."""
+"""Running nodes the same way in every executable: one-line parameter errors, clean shutdown on SIGINT/SIGTERM."""
 
 from __future__ import annotations
 
@@ -6,30 +6,12 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
 
 class ParameterError(ValueError):
     """A parameter value the node cannot work with; reported as one line, not a traceback."""
-
-
-def declare(node: Node, name: str, default, description: str, minimum=None, maximum=None,
-            read_only: bool = False):
-    """Declare a parameter with a description (and range) and return its value."""
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if minimum is not None:
-        if isinstance(default, int) and not isinstance(default, bool):
-            descriptor.integer_range = [IntegerRange(from_value=int(minimum), to_value=int(maximum), step=1)]
-        else:
-            descriptor.floating_point_range = [FloatingPointRange(from_value=float(minimum),
-                                                                  to_value=float(maximum))]
-    try:
-        value = node.declare_parameter(name, default, descriptor).value
-    except Exception as err:  # rclpy raises several types for out-of-range or mistyped overrides
-        raise ParameterError(f"parameter {name!r}: {err}") from err
-    return value
 
 
 def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None, threads: int = 4) -> int:
