@@ -20,9 +20,9 @@ ENTRY_POINTS = {**NODES, "launch_pipeline": "snare_ros.launcher:main"}
 
 
 def main(argv: list[str] | None = None) -> int:
-    name, *rest = sys.argv[1:] if argv is None else argv
+    name, *rest = (sys.argv[1:] if argv is None else argv) or [""]
     if name not in ENTRY_POINTS:
-        raise SystemExit(f"unknown executable {name!r} (choose from {', '.join(ENTRY_POINTS)})")
+        raise SystemExit(f"usage: python -m snare_ros.executables NAME [args], NAME one of {', '.join(ENTRY_POINTS)}")
     module, function = ENTRY_POINTS[name].split(":")
     sys.argv = [name, *rest]  # what the console script's main sees (rclpy reads its --ros-args there)
     return getattr(import_module(module), function)()
