@@ -22,4 +22,17 @@
       </userTransports>
     </rtps>
   </participant>
+  <!-- Segmented views in datagrams that fit one Ethernet frame: over a lossy link one lost packet then costs
+       one RTPS fragment to repair, not a 64 KB datagram of ~44 IP fragments. Camera frames keep large
+       messages (shared memory on the robot's host). -->
+  <data_writer profile_name="/snare/objects">
+    <propertiesPolicy>
+      <properties>
+        <property>
+          <name>fastdds.max_message_size</name>
+          <value>1400</value>
+        </property>
+      </properties>
+    </propertiesPolicy>
+  </data_writer>
 </profiles>
