@@ -86,6 +86,8 @@ class GrounderNode(LifecycleNode):
         self.active = threading.Event()
         self.model = None
         self.robot: RosRobot | None = None
+        self.colours: deque[Image] = deque(maxlen=8)  # for the debug image
+        self.lost = SequenceGaps()
         self.worker: threading.Thread | None = None
         self.current: Request | None = None  # the goal the worker has started
         self.total_time = 0.0
@@ -133,16 +135,14 @@ class GrounderNode(LifecycleNode):
         """The robot adapter, the publishers and the request interfaces, and the worker that answers."""
         group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, group, self.check_running, config.view_timeout, config.move_timeout)
-        self.colours: deque[Image] = deque(maxlen=8)
-        self.lost = SequenceGaps()
         self.result_pub = self.create_publisher(GroundingResult, "snare/referent", qos.RESULTS)
         self.debug_pub = self.create_publisher(Image, "snare/debug_image", qos.SENSOR)
-        self.serving = [
-            self.create_subscription(Image, "wrist_camera/color/image_raw", lambda msg: self.colours.append(msg),
-                                     qos.SENSOR, callback_group=group),
-            # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
-            self.create_subscription(String, "snare/expression", self.on_expression, qos.KEEP_EVERY,
-                                     callback_group=MutuallyExclusiveCallbackGroup())]
+        self.colour_sub = self.create_subscription(Image, "wrist_camera/color/image_raw",
+                                                   lambda msg: self.colours.append(msg), qos.SENSOR,
+                                                   callback_group=group)
+        # Its own mutually exclusive group: expressions are queued one at a time, in arrival order.
+        self.expression_sub = self.create_subscription(String, "snare/expression", self.on_expression,
+                                                       qos.KEEP_EVERY, callback_group=MutuallyExclusiveCallbackGroup())
         self.ground_server = ActionServer(self, Ground, "snare/ground", execute_callback=self.execute_goal,
                                           handle_accepted_callback=self.on_goal, goal_callback=self.on_new_goal,
                                           cancel_callback=lambda _goal: CancelResponse.ACCEPT,
@@ -168,8 +168,8 @@ class GrounderNode(LifecycleNode):
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Back to unconfigured: answer what is queued, then drop the model and the request interfaces."""
         self.close()
-        for subscription in self.serving:
-            self.destroy_subscription(subscription)
+        self.destroy_subscription(self.colour_sub)
+        self.destroy_subscription(self.expression_sub)
         self.ground_server.destroy()
         self.destroy_publisher(self.result_pub)
         self.destroy_publisher(self.debug_pub)
@@ -200,9 +200,9 @@ class GrounderNode(LifecycleNode):
     def on_expression(self, msg: String, info: dict) -> None:
         missed = self.lost.missed(info.get("publication_sequence_number"))
         if missed:
-            self.get_logger().warning(f"{missed} expression(s) on /snare/expression were lost before "
-                                      f"{msg.data[:40]!r}: a publisher outran its history (use the /snare/ground "
-                                      "action, or publish with a deeper history)")
+            self.get_logger().warning(f"{missed} expression(s) on {self.expression_sub.topic_name} were lost before "
+                                      f"{msg.data[:40]!r}: a publisher outran its history (use the Ground action, "
+                                      "or publish with a deeper history)")
         self.take(msg.data)
 
     def on_goal(self, goal: ServerGoalHandle) -> None:

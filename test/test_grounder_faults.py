@@ -46,7 +46,8 @@ def restart(group: ProcessGroup, client: PipelineClient, name: str, params: dict
 
 
 def test_a_parameter_change_while_the_arm_is_stalled_for_6_s_leaves_every_request_answered(client, processes):
-    """Issue 13, failure 1: the vantage table's re-read timed out outside the request and killed the worker."""
+    """Issue 13, failure 1: the vantage table's re-read (then a parameter call to the arm) timed out outside the
+    request and killed the worker."""
     truth = client.load_scene(TWO_BLOCKS)
     sim = process(processes, "sim")
     sim.send_signal(signal.SIGSTOP)
@@ -57,11 +58,13 @@ def test_a_parameter_change_while_the_arm_is_stalled_for_6_s_leaves_every_reques
         spin_for(client, 6.0)
     finally:
         sim.send_signal(signal.SIGCONT)
-    first = client.wait_future(pending, 120, "the stalled request's answer").result.result
-    (second,) = client.ask("the blue can")
+    try:
+        first = client.wait_future(pending, 120, "the stalled request's answer").result.result
+        (second,) = client.ask("the blue can")
+    finally:
+        client.set_parameters("grounder", confidence_threshold=0.6)
     assert first.status in ANSWERED and nearest_object(truth, first.chosen_position) == "red_box", first.message
     assert second.status in ANSWERED and nearest_object(truth, second.chosen_position) == "blue_can"
-    client.set_parameters("grounder", confidence_threshold=0.6)
 
 
 def test_an_arm_stalled_during_a_request_gives_a_clear_status_and_the_next_request_works(client, processes):
