@@ -43,14 +43,15 @@ class Spec:
     maximum: float | None = None
     runtime: bool = False  # may change while the node runs
     name: str | None = None  # the parameter's name, where it is not the field's
+    shown: str | None = None  # how documentation names a default that depends on the machine (a path)
 
 
 def described(default: Any, description: str, minimum: float | None = None, maximum: float | None = None, *,
-              runtime: bool = False, name: str | None = None) -> Any:
+              runtime: bool = False, name: str | None = None, shown: str | None = None) -> Any:
     """A dataclass field that is also a node parameter (lists as tuples: a dataclass default must not be mutable)."""
     if isinstance(default, list):
         raise TypeError("a parameter's default list must be a tuple")
-    spec = Spec(description, minimum, maximum, runtime, name)
+    spec = Spec(description, minimum, maximum, runtime, name, shown)
     return dataclasses.field(default=default, metadata={SPEC_KEY: spec})
 
 

@@ -35,7 +35,7 @@ class SimConfig:
     scene_file: str = described("", "JSON scene to load (empty: a clear table)", runtime=True)
     scene_dirs: tuple[str, ...] = described((str(config_dir() / "scenes"),),
                                             "Directories scene files may be read from; any other scene_file is "
-                                            "refused")
+                                            "refused", shown="the package's config/scenes")
 
 
 class SimNode(Node):
