@@ -92,6 +92,11 @@ class PipelineClient(Probe):
         self.set_parameters("sim", scene_file=scene_file)
         self.spin_until(lambda: len(self.truth) > count, 30, "the new scene's ground truth")
         self.reset_segmenter()
+        return self.objects()
+
+    def objects(self) -> dict[str, dict]:
+        """Name -> ground truth of the objects on the table, from the sim's latest (latched) ground truth."""
+        self.spin_until(lambda: self.truth, 30, "the sim's ground truth")
         return {o["name"]: o for o in json.loads(self.truth[-1].data)["objects"]}
 
     def reset_segmenter(self, timeout: float = 60.0) -> None:

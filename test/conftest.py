@@ -38,17 +38,18 @@ class Pipeline:
 
 @contextmanager
 def pipeline_processes(log_dir: Path, client_name: str, sim: dict | None = None,
-                       grounder: dict | None = None) -> Iterator[Pipeline]:
-    """The sim (two blocks, 4x real time), segmenter and grounder processes, and a client that has seen them."""
+                       grounder: dict | None = None, namespace: str = "") -> Iterator[Pipeline]:
+    """The sim (two blocks, 4x real time), segmenter and grounder processes, and a client that has seen them,
+    all under namespace (e.g. /robot1; the root one by default)."""
     from snare_ros.launcher import ProcessGroup, config_dir
     from snare_ros.probe import PipelineClient
 
     two_blocks = str(config_dir() / "scenes" / "two_blocks.json")
-    with ProcessGroup(log_dir) as group:
+    with ProcessGroup(log_dir, namespace=namespace) as group:
         group.start("sim", {"scene_file": two_blocks, "real_time_factor": 4.0, "rate_hz": 5.0, **(sim or {})})
         group.start("segmenter")
         group.start("grounder", grounder)
-        client = PipelineClient(client_name)
+        client = PipelineClient(client_name, namespace)
         try:
             client.wait_ready()
             yield Pipeline(group, client)
