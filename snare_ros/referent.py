@@ -158,6 +158,19 @@ class Observations:
     positions: dict[int, tuple[float, float, float]] = field(default_factory=dict)
 
 
+@dataclass
+class Run:
+    """One request under way: the robot, the answer so far, the arm's vantage table, who hears of its stages,
+    what it has seen and the notes for its message."""
+
+    robot: Robot
+    answer: Answer
+    table: dict[str, float]
+    progress: Progress
+    seen: Observations = field(default_factory=Observations)
+    notes: list[str] = field(default_factory=list)
+
+
 @dataclass(frozen=True)
 class SelectorConfig:
     """How the grounder answers: the grounder node's run-time parameters (a goal may bring its own num_views and
@@ -198,7 +211,6 @@ class ReferentSelector:
     def __init__(self, model: Model, config: SelectorConfig, seed: int = 0) -> None:
         self.model, self.config = model, config
         self.policy = view_policy(config, random.Random(seed), model.view_gain)
-        self.progress: Progress = no_progress
 
     def answer(self, expression: str, robot: Robot, progress: Progress | None = None) -> Answer:
         """Exactly one Answer for every expression, whatever goes wrong.
@@ -207,84 +219,92 @@ class ReferentSelector:
         cancelled goal, a node shutting down) ends the request with that status.
         """
         answer = Answer(expression=expression[:self.config.max_expression_chars])
-        self.progress = progress or no_progress
         try:
-            self._answer(answer, robot, expression)
+            self._answer(answer, robot, expression, progress or no_progress)
         except RequestError as failure:
             answer.status, answer.message = failure.status, str(failure)
         except Exception as err:  # every request must get its answer
             answer.status, answer.message = Status.ERROR, f"internal error: {err!r}"
         return answer
 
-    def _answer(self, answer: Answer, robot: Robot, expression: str) -> None:
+    def _answer(self, answer: Answer, robot: Robot, expression: str, progress: Progress) -> None:
         try:
             answer.expression = clean_expression(answer.expression, self.config.max_expression_chars)
         except ExpressionError as err:
             raise RequestError(Status.BAD_EXPRESSION, str(err)) from err
-        notes = [note for note in [cut_note(expression, self.config.max_expression_chars)] if note]
+        run = Run(robot, answer, robot.vantages(), progress)
+        run.notes += [note for note in [cut_note(expression, self.config.max_expression_chars)] if note]
         words = known_words(answer.expression, self.model.tokenizer)
-        table = robot.vantages()
         initial = self.config.initial_vantage
-        refusal = self._move(robot, initial, answer, table)
+        refusal = self._move(run, initial)
         if refusal:
-            notes.append(f"could not go to {initial} ({refusal}): first look from where the camera is")
-        seen = Observations()
-        self._look(robot, answer, seen, initial)
-        features = seen.features
+            run.notes.append(f"could not go to {initial} ({refusal}): first look from where the camera is")
+        self._look(run, initial)
+        features = run.seen.features
         if not features:
             raise RequestError(Status.NO_OBJECTS, "no object is visible on the table")
         if len(features) == 1:
-            self._choose(answer, seen, np.ones(1), np.full((1, 1), -1))
+            self._choose(answer, run.seen, np.ones(1), np.full((1, 1), -1))
             raise RequestError(Status.SINGLE_OBJECT,
                                f"only object {answer.candidate_ids[0]} is visible: nothing to choose between")
-        self.progress(DECIDING, answer.vantages)
+        run.progress(DECIDING, answer.vantages)
         text = self._timed(answer, "encoding", lambda: self.model.encode_text([answer.expression])[0])
-        decision = self._timed(answer, "head", lambda: self.model.decide(text, stack_views(features)))
-        options = {name: table.get(name, 0.0) for name in self.config.second_vantages}
-        refused: list[str] = []
-        while len(answer.vantages) < self.config.num_views:
-            choice = self.policy.choose(Situation(options, (*answer.vantages, *refused),
-                                                  table.get(answer.vantages[-1], 0.0), decision.estimated_views,
-                                                  decision.confidence))
-            if choice.name is None:
-                notes.append(choice.reason)
-                break
-            refusal = self._move(robot, choice.name, answer, table)
-            if refusal:
-                refused.append(choice.name)
-                answer.status = Status.VANTAGE_UNREACHABLE
-                notes.append(f"vantage {choice.name} unreachable ({refusal}): answered from "
-                             f"{len(answer.vantages)} view(s)")
-                if self.config.policy == "fixed" or len(refused) >= 2:
-                    break
-                continue
-            self._look(robot, answer, seen, choice.name)
-            self.progress(DECIDING, answer.vantages)
-            decision = self._timed(answer, "head", lambda: self.model.decide(text, stack_views(features)))
-        self._choose(answer, seen, decision.probabilities, decision.estimated_views)
+        decision = self._look_again(run, text, self._decide(run, text))
+        self._choose(answer, run.seen, decision.probabilities, decision.estimated_views)
         if answer.status == Status.OK and decision.confidence < self.config.confidence_threshold:
             answer.status = Status.UNSURE
         if not words:
             answer.status = Status.UNSURE if answer.status == Status.OK else answer.status
-            notes.append("no word of the expression is one the model's text encoder knows")
-        answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + notes)
+            run.notes.append("no word of the expression is one the model's text encoder knows")
+        answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + run.notes)
 
-    def _move(self, robot: Robot, vantage: str, answer: Answer, table: dict[str, float]) -> str | None:
+    def _look_again(self, run: Run, text: np.ndarray, decision: Decision) -> Decision:
+        """More views from the policy's vantages until num_views, the policy stops or two are refused (the fixed
+        policy: one); the last decision."""
+        options = {name: run.table.get(name, 0.0) for name in self.config.second_vantages}
+        refused: list[str] = []
+        answer = run.answer
+        while len(answer.vantages) < self.config.num_views:
+            choice = self.policy.choose(Situation(options, (*answer.vantages, *refused),
+                                                  run.table.get(answer.vantages[-1], 0.0), decision.estimated_views,
+                                                  decision.confidence))
+            if choice.name is None:
+                run.notes.append(choice.reason)
+                break
+            refusal = self._move(run, choice.name)
+            if refusal:
+                refused.append(choice.name)
+                answer.status = Status.VANTAGE_UNREACHABLE
+                run.notes.append(f"vantage {choice.name} unreachable ({refusal}): answered from "
+                                 f"{len(answer.vantages)} view(s)")
+                if self.config.policy == "fixed" or len(refused) >= 2:
+                    break
+                continue
+            self._look(run, choice.name)
+            run.progress(DECIDING, answer.vantages)
+            decision = self._decide(run, text)
+        return decision
+
+    def _decide(self, run: Run, text: np.ndarray) -> Decision:
+        return self._timed(run.answer, "head", lambda: self.model.decide(text, stack_views(run.seen.features)))
+
+    def _move(self, run: Run, vantage: str) -> str | None:
         """Why the camera could not go to vantage (None when it got there)."""
-        if table and vantage not in table:
-            return f"the arm has no vantage point of that name; it has {', '.join(table)}"
-        self.progress(MOVING, answer.vantages)
+        if run.table and vantage not in run.table:
+            return f"the arm has no vantage point of that name; it has {', '.join(run.table)}"
+        run.progress(MOVING, run.answer.vantages)
         tick = time.monotonic()
         try:
-            return None if robot.move(vantage) else "the arm could not reach it"
+            return None if run.robot.move(vantage) else "the arm could not reach it"
         finally:
-            answer.motion_time += time.monotonic() - tick
+            run.answer.motion_time += time.monotonic() - tick
 
-    def _look(self, robot: Robot, answer: Answer, seen: Observations, vantage: str) -> None:
-        """Add a view's crops of the candidates (every object, on the first look) to seen."""
-        self.progress(LOOKING, answer.vantages)
+    def _look(self, run: Run, vantage: str) -> None:
+        """Add a view's crops of the candidates (every object, on the first look) to what the run has seen."""
+        answer, seen = run.answer, run.seen
+        run.progress(LOOKING, answer.vantages)
         tick = time.monotonic()
-        view = robot.look()
+        view = run.robot.look()
         answer.perception_time += time.monotonic() - tick
         present = [o for o in view if not answer.vantages or o.id in seen.features]
         if present:
