@@ -187,6 +187,53 @@ def test_a_thin_part_off_the_table_joins_the_body_it_hangs_from_across_a_depth_j
     assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
 
 
+def test_a_thin_part_seen_behind_the_body_joins_it_where_they_touch_in_3d():
+    candidate, depth, rgb = flat_scene((30, 30, 200), 0.5)  # a red body, a blue handle behind its edge
+    candidate[:, 60:] = False
+    candidate[35:55, 60:66] = True
+    depth[35:55, 60:66] = 0.56
+    rgb[35:55, 60:66] = (30, 30, 200)
+    height = standing(candidate)
+    height[35:55, 60:66] = height[35:55, 59:60]
+    points = grid_points(candidate.shape, height)
+    masks = split_instances(candidate, depth, rgb, points, height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+    points[35:55, 60:66, 0] += 0.03  # 3 cm behind: the top of another thing that the body hides
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
+
+
+def test_a_leg_joins_the_seat_standing_over_its_top():
+    candidate, depth, rgb = flat_scene((200, 30, 30), 0.5)  # a red seat on a red front leg
+    candidate[40:, :] = False
+    height = np.where(candidate, 0.085, 0.0).astype(np.float32)
+    candidate[40:70, 30:34] = True
+    height[40:70, 30:34] = np.linspace(0.08, 0.004, 30)[:, None]
+    candidate[43:70, 80:84] = True  # a blue back leg behind the seat, its top hidden 3 cm under it
+    depth[43:70, 80:84] = 0.55
+    rgb[43:70, 80:84] = (30, 30, 200)
+    height[43:70, 80:84] = np.linspace(0.055, 0.004, 27)[:, None]
+    points = grid_points(candidate.shape, height)
+    points[43:70, 80:84, 1] = 0.035
+    masks = split_instances(candidate, depth, rgb, points, height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+    points[43:70, 80:84, 1] = 0.09  # 5 cm past the seat's edge: a post of its own
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
+
+
+def test_a_region_seen_through_an_opening_within_the_footprint_is_the_inside():
+    candidate, depth, rgb = flat_scene((200, 30, 30), 0.5)  # a red vase, its dark inside seen through the neck
+    candidate[:, 60:] = False
+    height = standing(candidate)
+    depth[40:60, 30:54] = 0.6
+    rgb[40:60, 30:54] = (40, 30, 60)
+    height[40:60, 30:54] = np.linspace(0.025, 0.004, 20)[:, None]
+    points = grid_points(candidate.shape, height)
+    masks = split_instances(candidate, depth, rgb, points, height, SplitConfig())
+    assert len(masks) == 1 and masks[0].sum() == candidate.sum()
+    points[40:60, 30:54, 0] += 0.1  # far behind the vase, seen past it: another object
+    assert len(split_instances(candidate, depth, rgb, points, height, SplitConfig())) == 2
+
+
 def test_specks_are_dropped():
     candidate = np.zeros((50, 50), bool)
     candidate[10:15, 10:15] = True

@@ -1,12 +1,14 @@
-"""Splitting what stands on the table into instances: cut at depth jumps and colour changes.
+"""Splitting what stands on the table into instances: cut at depth jumps and colour changes, then group
+the colour regions of one object by 3D shape.
 
 Two touching objects come apart where the depth jumps between them (one in front of the other)
 or where their chromaticity differs; two touching objects of one colour at one depth stay one.
 A colour region that does not reach down to the table (a lid, a band, a lamp shade) cannot
-stand there alone: it joins the regions it touches without a depth jump, and the regions that
-stand under it. A region mostly surrounded by one other without a depth jump (a label, a stripe)
-is a patch on it and joins it too.
-"""
+stand there alone: it joins the regions it touches without a depth jump, and the object that
+stands under or around it; a thin one (a handle, a spout) joins what it touches in 3D even where
+the body hides the joint. A leg joins what it touches and what stands over its top. A region
+mostly surrounded by one other without a depth jump (a label, a stripe) is a patch on it, and one
+seen through another's opening within its footprint is its inside."""
 
 from __future__ import annotations
 
@@ -49,7 +51,9 @@ class SplitConfig:
     hold_reach_m: float = 0.05  # a raised region narrower than hold_max_width_m is held by the nearest region
     hold_max_width_m: float = 0.02  # this close in 3D (a handle)
     pole_width_m: float = 0.015  # a region on the table narrower than this is a leg or post of what it touches
-    pole_reach_m: float = 0.02  # in 3D (the top of a leg hides under the seat)
+    pole_reach_m: float = 0.02  # in 3D, or horizontally from what stands over its top (hidden under a seat)
+    attach_m: float = described(0.01, "A thin colour region off the table this close in 3D to another region is "
+                                "attached to it, even seen behind it (a handle whose joint the body hides)", 0.0, 1.0)
     behind_share: float = 0.2  # of its border hidden behind another region: a raised region seen behind it stays apart
     ball_fit_ratio: float = 0.1  # sphere fit residual (share of the radius) of a ball, which stands though raised
     flat_part_m: float = 0.02  # a region on the table lower than this is a part of what it touches (a blade)
@@ -140,7 +144,8 @@ def _reattach(labels: np.ndarray, loose: np.ndarray, depth: np.ndarray, chroma: 
 
 @dataclass(frozen=True)
 class Contact:
-    """Neighbour pixel pairs without a depth jump between two regions, and how low they reach on each side."""
+    """Neighbour pixel pairs between two regions (without a depth jump, or one hiding the other), and how low
+    they reach on each side."""
 
     pairs: int
     lowest_first: float  # lowest height above the table of the first region's pixels in the contact
@@ -150,8 +155,7 @@ class Contact:
 def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, height: np.ndarray,
                      config: SplitConfig) -> dict[tuple[int, int], Contact]:
     """The contacts between each two labels a < b."""
-    base = int(labels.max()) + 1
-    codes, first_heights, second_heights = [], [], []
+    firsts, seconds, first_heights, second_heights = [], [], [], []
     for dy, dx in NEIGHBOURS[:2]:
         other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
         other_height = _shifted(height, dy, dx, np.nan)
@@ -159,15 +163,38 @@ def _smooth_contacts(labels: np.ndarray, depth: np.ndarray, height: np.ndarray,
             smooth = np.abs(depth - other_depth) <= _jump(config, depth)
         pair = smooth & (labels > 0) & (other > 0) & (labels != other)
         mine_first = labels[pair] < other[pair]
-        codes.append(np.minimum(labels[pair], other[pair]).astype(np.int64) * base
-                     + np.maximum(labels[pair], other[pair]))
+        firsts.append(np.minimum(labels[pair], other[pair]))
+        seconds.append(np.maximum(labels[pair], other[pair]))
         first_heights.append(np.where(mine_first, height[pair], other_height[pair]))
         second_heights.append(np.where(mine_first, other_height[pair], height[pair]))
-    codes_all = np.concatenate(codes)
-    order = np.argsort(codes_all, kind="stable")
-    found, starts, counts = np.unique(codes_all[order], return_index=True, return_counts=True)
-    if len(found) == 0:
+    return _contacts(firsts, seconds, first_heights, second_heights)
+
+
+def _occlusions(labels: np.ndarray, depth: np.ndarray, height: np.ndarray,
+                config: SplitConfig) -> dict[tuple[int, int], Contact]:
+    """Neighbour pixel pairs where one label hides another across a depth jump, keyed (front, back)."""
+    fronts, backs, front_heights, back_heights = [], [], [], []
+    for dy, dx in NEIGHBOURS:
+        other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
+        with np.errstate(invalid="ignore"):
+            behind = (labels > 0) & (other > 0) & (labels != other) & (depth - other_depth > _jump(config, depth))
+        fronts.append(other[behind])
+        backs.append(labels[behind])
+        front_heights.append(_shifted(height, dy, dx, np.nan)[behind])
+        back_heights.append(height[behind])
+    return _contacts(fronts, backs, front_heights, back_heights)
+
+
+def _contacts(firsts: list[np.ndarray], seconds: list[np.ndarray], first_heights: list[np.ndarray],
+              second_heights: list[np.ndarray]) -> dict[tuple[int, int], Contact]:
+    """Pixel pairs (first label, second label, their heights) grouped by the two labels."""
+    first, second = np.concatenate(firsts).astype(np.int64), np.concatenate(seconds).astype(np.int64)
+    if len(first) == 0:
         return {}
+    base = int(max(first.max(), second.max())) + 1
+    codes = first * base + second
+    order = np.argsort(codes, kind="stable")
+    found, starts, counts = np.unique(codes[order], return_index=True, return_counts=True)
     first_low = np.minimum.reduceat(np.nan_to_num(np.concatenate(first_heights)[order], nan=np.inf), starts)
     second_low = np.minimum.reduceat(np.nan_to_num(np.concatenate(second_heights)[order], nan=np.inf), starts)
     return {(int(c // base), int(c % base)): Contact(int(n), float(f), float(s))
@@ -210,35 +237,43 @@ def _border_lengths(labels: np.ndarray, count: int) -> np.ndarray:
 
 
 class NearestRegion:
-    """Which region lies nearest in 3D to a given one. Points are thinned to every GAP_STRIDE-th pixel
-    each way: plenty to find a handle's attachment."""
+    """Which region lies nearest in 3D to a given one, or over it. Points are thinned to every
+    GAP_STRIDE-th pixel each way: plenty to find a handle's attachment or a leg's seat."""
 
-    def __init__(self, labels: np.ndarray, points: np.ndarray) -> None:
+    def __init__(self, labels: np.ndarray, points: np.ndarray, height: np.ndarray) -> None:
         grid = (slice(None, None, GAP_STRIDE),) * 2
-        thin_labels, thin_points = labels[grid], points[grid]
-        kept = (thin_labels > 0) & np.isfinite(thin_points).all(axis=-1)
-        self.owner, self.where = thin_labels[kept], thin_points[kept]
+        thin_labels, thin_points, thin_height = labels[grid], points[grid], height[grid]
+        kept = (thin_labels > 0) & np.isfinite(thin_points).all(axis=-1) & np.isfinite(thin_height)
+        self.owner, self.where, self.height = thin_labels[kept], thin_points[kept], thin_height[kept]
+
+    def _closest(self, mine: np.ndarray, able: np.ndarray, reach: float, dims: slice) -> int | None:
+        if not mine.any() or not able.any():
+            return None
+        distance, _ = cKDTree(self.where[mine][:, dims]).query(self.where[able][:, dims], distance_upper_bound=reach)
+        return int(self.owner[able][np.argmin(distance)]) if np.isfinite(distance).any() else None
+
+    def attached(self, region: int, eligible: np.ndarray, reach: float) -> set[int]:
+        """The eligible labels with points within reach of region's in 3D."""
+        mine, able = self.owner == region, eligible[self.owner] & (self.owner != region)
+        if not mine.any() or not able.any():
+            return set()
+        distance, _ = cKDTree(self.where[mine]).query(self.where[able], distance_upper_bound=reach)
+        return {int(label) for label in np.unique(self.owner[able][np.isfinite(distance)])}
 
     def __call__(self, region: int, eligible: np.ndarray, reach: float) -> int | None:
         """The eligible label (a boolean per label) nearest to region within reach, or None."""
-        mine, able = self.owner == region, eligible[self.owner] & (self.owner != region)
-        if not mine.any() or not able.any():
+        return self._closest(self.owner == region, eligible[self.owner] & (self.owner != region), reach,
+                             slice(None))
+
+    def over(self, region: int, eligible: np.ndarray, reach: float) -> int | None:
+        """The eligible label with points higher than region's top and within reach of it horizontally
+        (what a leg holds up, its own top hidden under it), or None."""
+        mine = self.owner == region
+        if not mine.any():
             return None
-        distance, _ = cKDTree(self.where[mine]).query(self.where[able], distance_upper_bound=reach)
-        return int(self.owner[able][np.argmin(distance)]) if np.isfinite(distance).any() else None
-
-
-def _occlusions(labels: np.ndarray, depth: np.ndarray, config: SplitConfig) -> dict[tuple[int, int], int]:
-    """Neighbour pixel pairs where one label hides another across a depth jump, keyed (front, back)."""
-    base = int(labels.max()) + 1
-    codes = []
-    for dy, dx in NEIGHBOURS:
-        other, other_depth = _shifted(labels, dy, dx, 0), _shifted(depth, dy, dx, np.nan)
-        with np.errstate(invalid="ignore"):
-            behind = (labels > 0) & (other > 0) & (labels != other) & (depth - other_depth > _jump(config, depth))
-        codes.append(other[behind].astype(np.int64) * base + labels[behind])
-    found, counts = np.unique(np.concatenate(codes), return_counts=True)
-    return {(int(c // base), int(c % base)): int(n) for c, n in zip(found, counts, strict=True)}
+        top = self.height[mine].max()
+        return self._closest(mine & (self.height >= top - reach),
+                             eligible[self.owner] & (self.owner != region) & (self.height > top), reach, slice(0, 2))
 
 
 def _is_ball(points: np.ndarray, config: SplitConfig) -> bool:
@@ -268,84 +303,146 @@ def _narrow_widths(labels: np.ndarray, count: int, points: np.ndarray) -> np.nda
     return widths
 
 
-def _join_parts(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
-                points: np.ndarray, config: SplitConfig) -> np.ndarray:
-    """Relabel so that the colour regions of one object share a label.
+class _Grouping:
+    """The colour regions of one view, what is known of each, and which object each belongs to so far."""
 
-    A region not reaching the table is held by what it touches at its bottom without a depth jump,
-    by the region under its footprint, or by the region nearest in 3D (a handle seen across a depth
-    jump) unless it is a ball or the top of an object seen behind that region. A flat region on the
-    table (a blade, a hammer's head) is part of what it touches without a depth jump; a region mostly
-    surrounded by one other is a patch on it. Two regions that both stand on the table stay apart, and
-    so does a block standing on another with its own footprint (stacked): there colour separates
-    touching objects.
-    """
-    lowest, highest = _extremes(height, labels, count)
-    unsupported = (lowest > config.support_m) & (lowest > config.support_ratio * np.maximum(highest, 0.0))
-    unsupported[0] = False
-    flat = ~unsupported & (highest < config.flat_part_m)
-    flat[0] = False
-    boxes = _footprints(labels, count, points)
-    widths = _narrow_widths(labels, count, points)
-    sizes = np.bincount(labels.ravel(), minlength=count)
-    with np.errstate(invalid="ignore"):
-        ledges = np.bincount(labels[height >= highest[labels] - config.ledge_m], minlength=count)
-    parent = list(range(count))
+    def __init__(self, labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
+                 points: np.ndarray, config: SplitConfig) -> None:
+        self.labels, self.count, self.depth, self.height, self.config = labels, count, depth, height, config
+        self.lowest, self.highest = _extremes(height, labels, count)
+        self.unsupported = (self.lowest > config.support_m) \
+            & (self.lowest > config.support_ratio * np.maximum(self.highest, 0.0))
+        self.unsupported[0] = False
+        self.flat = ~self.unsupported & (self.highest < config.flat_part_m)
+        self.flat[0] = False
+        self.boxes = _footprints(labels, count, points)
+        self.widths = _narrow_widths(labels, count, points)
+        self.sizes = np.bincount(labels.ravel(), minlength=count)
+        with np.errstate(invalid="ignore"):
+            self.ledges = np.bincount(labels[height >= self.highest[labels] - config.ledge_m], minlength=count)
+        self.border = _border_lengths(labels, count)
+        self.solid = self.sizes >= config.min_pixels
+        self.solid[0] = False
+        self.occluded = _occlusions(labels, depth, height, config)
+        self.nearest = NearestRegion(labels, points, height)
+        grid = (slice(None, None, GAP_STRIDE),) * 2
+        self.thin_labels, self.shape = labels[grid], np.dstack([points[grid][..., :2], height[grid]])
+        self.parent = list(range(count))
 
-    def root(label: int) -> int:
+    def root(self, label: int) -> int:
+        parent = self.parent
         while parent[label] != label:
             parent[label] = parent[parent[label]]
             label = parent[label]
         return label
 
-    def stacked(top: int, base: int) -> bool:
+    def join(self, first: int, second: int) -> None:
+        self.parent[self.root(first)] = self.root(second)
+
+    def stacked(self, top: int, base: int) -> bool:
         """Whether top is a block of its own standing on base's top face, which shows around it."""
+        cfg, lowest, highest, boxes = self.config, self.lowest, self.highest, self.boxes
         tall = highest[top] - highest[base]  # how far it rises above base, its sides seen or not
-        return bool(min(tall, highest[base] - lowest[base]) >= config.stack_min_height_m
-                    and widths[top] >= config.stack_min_width_ratio * tall
-                    and lowest[top] >= highest[base] - config.support_m
-                    and ledges[base] >= config.stack_ledge_share * sizes[top]
-                    and _overlap(boxes[top], boxes[base]) >= config.min_support_overlap
-                    and _overlap(boxes[top], boxes[base], max) < config.lid_overlap)
+        return bool(min(tall, highest[base] - lowest[base]) >= cfg.stack_min_height_m
+                    and self.widths[top] >= cfg.stack_min_width_ratio * tall
+                    and lowest[top] >= highest[base] - cfg.support_m
+                    and self.ledges[base] >= cfg.stack_ledge_share * self.sizes[top]
+                    and _overlap(boxes[top], boxes[base]) >= cfg.min_support_overlap
+                    and _overlap(boxes[top], boxes[base], max) < cfg.lid_overlap)
 
-    def hold(part: int, holder: int) -> None:
-        if not stacked(part, holder):
-            parent[root(part)] = root(holder)
+    def hold(self, part: int, holder: int) -> None:
+        if not self.stacked(part, holder):
+            self.join(part, holder)
 
-    border = _border_lengths(labels, count)
-    for (a, b), contact in _smooth_contacts(labels, depth, height, config).items():
-        touching = contact.pairs >= config.min_contact_px
-        if contact.pairs >= config.enclosed_share * min(border[a], border[b]) or (touching and (flat[a] or flat[b])):
-            parent[root(a)] = root(b)
-        elif touching and unsupported[a] and contact.lowest_first <= lowest[a] + config.support_m:
-            hold(a, b)
-        elif touching and unsupported[b] and contact.lowest_second <= lowest[b] + config.support_m:
-            hold(b, a)
-    occluded = _occlusions(labels, depth, config)
-    grid = (slice(None, None, GAP_STRIDE),) * 2
-    shape = np.dstack([points[grid][..., :2], height[grid]])
-    nearest = NearestRegion(labels, points)
-    solid = sizes >= config.min_pixels
-    solid[0] = False
-    for region in range(1, count):
-        if lowest[region] > config.support_m:  # raised: hangs from something nearer the table
-            holder = nearest(region, solid & (lowest < lowest[region]), config.hold_reach_m)
-            # Thin (a handle, a spout, a screen), not a ball, nor a top face or the top of an object whose
-            # rest the holder hides.
-            if holder is not None and widths[region] < config.hold_max_width_m \
-                    and highest[region] - lowest[region] > config.ledge_m \
-                    and occluded.get((holder, region), 0) < config.behind_share * border[region] \
-                    and not _is_ball(_finite(shape[labels[grid] == region]), config):
-                hold(region, holder)
-        elif widths[region] < config.pole_width_m and highest[region] >= config.flat_part_m:  # a leg, a post
-            holder = nearest(region, solid, config.pole_reach_m)
+    def hidden_by(self, front: int, back: int) -> int:
+        """Neighbour pixel pairs where front hides back."""
+        hidden = self.occluded.get((front, back))
+        return 0 if hidden is None else hidden.pairs
+
+    def join_touching(self) -> None:
+        """Patches join what surrounds them, flat parts what they touch, raised regions what they rest on."""
+        cfg, border, flat, unsupported, lowest = self.config, self.border, self.flat, self.unsupported, self.lowest
+        for (a, b), contact in _smooth_contacts(self.labels, self.depth, self.height, cfg).items():
+            touching = contact.pairs >= cfg.min_contact_px
+            if contact.pairs >= cfg.enclosed_share * min(border[a], border[b]) or (touching and (flat[a] or flat[b])):
+                self.join(a, b)
+            elif touching and unsupported[a] and contact.lowest_first <= lowest[a] + cfg.support_m:
+                self.hold(a, b)
+            elif touching and unsupported[b] and contact.lowest_second <= lowest[b] + cfg.support_m:
+                self.hold(b, a)
+
+    def join_insides(self) -> None:
+        """A region seen through an opening of another, within its footprint, is its inside (a vase's neck)."""
+        boxes = self.boxes
+        area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+        for (front, back), hidden in self.occluded.items():
+            if hidden.pairs >= self.config.enclosed_share * self.border[back] and area[back] <= area[front] \
+                    and _overlap(boxes[back], boxes[front]) >= self.config.min_support_overlap:
+                self.join(back, front)
+
+    def join_hanging(self, region: int) -> None:
+        """A thin raised region (a handle, a spout, a screen) that is not a ball joins what it touches in 3D,
+        seen behind it or not, and hangs from the nearest lower region unless that hides its rest."""
+        cfg, lowest, highest = self.config, self.lowest, self.highest
+        if self.widths[region] >= cfg.hold_max_width_m or highest[region] - lowest[region] <= cfg.ledge_m \
+                or _is_ball(_finite(self.shape[self.thin_labels == region]), cfg):
+            return
+        for other in self.nearest.attached(region, self.solid, cfg.attach_m):
+            self.hold(region, other)
+        holder = self.nearest(region, self.solid & (lowest < lowest[region]), cfg.hold_reach_m)
+        if holder is not None and self.hidden_by(holder, region) < cfg.behind_share * self.border[region]:
+            self.hold(region, holder)
+
+    def join_pole(self, region: int) -> None:
+        """A leg or post joins what it touches in 3D and what stands over its top."""
+        for holder in (self.nearest(region, self.solid, self.config.pole_reach_m),
+                       self.nearest.over(region, self.solid, self.config.pole_reach_m)):
             if holder is not None:
-                parent[root(region)] = root(holder)
-    for region in np.flatnonzero(unsupported):
-        for other in range(1, count):
-            if other != region and _overlap(boxes[region], boxes[other]) >= config.min_support_overlap:
-                hold(region, other)
-    return np.array([root(label) for label in range(count)], np.int32)[labels]
+                self.join(region, holder)
+
+    def join_raised_and_poles(self) -> None:
+        cfg = self.config
+        for region in range(1, self.count):
+            if self.lowest[region] > cfg.support_m:
+                self.join_hanging(region)
+            elif self.widths[region] < cfg.pole_width_m and self.highest[region] >= cfg.flat_part_m:
+                self.join_pole(region)
+
+    def join_supported(self) -> None:
+        """An unsupported region stands over a part of the object whose footprint it overlaps, or within it."""
+        groups: dict[int, list[int]] = {}
+        for label in range(1, self.count):
+            groups.setdefault(self.root(label), []).append(label)
+        boxes = self.boxes
+        for region in np.flatnonzero(self.unsupported):
+            for members in groups.values():
+                group_box = np.concatenate([boxes[members, :2].min(axis=0), boxes[members, 2:].max(axis=0)])
+                if region not in members and _overlap(boxes[region], group_box) >= self.config.min_support_overlap:
+                    self.hold(region, max(members, key=lambda m: _overlap(boxes[region], boxes[m])))
+
+    def relabelled(self) -> np.ndarray:
+        return np.array([self.root(label) for label in range(self.count)], np.int32)[self.labels]
+
+
+def _join_parts(labels: np.ndarray, count: int, depth: np.ndarray, height: np.ndarray,
+                points: np.ndarray, config: SplitConfig) -> np.ndarray:
+    """Relabel so that the colour regions of one object share a label.
+
+    A region not reaching the table is held by what it touches at its bottom without a depth jump,
+    by the object under or around its footprint, or, when thin, by what it touches in 3D or the region
+    nearest in 3D (a handle seen across a depth jump) unless it is a ball or the top of an object seen
+    behind that region. A flat region on the table (a blade, a hammer's head) is part of what it
+    touches without a depth jump; a region mostly surrounded by one other is a patch on it, and one
+    seen through another's opening is its inside. A leg joins what it touches and what stands over
+    its top. Two regions that both stand on the table stay apart, and so does a block standing on
+    another with its own footprint (stacked): there colour separates touching objects.
+    """
+    grouping = _Grouping(labels, count, depth, height, points, config)
+    grouping.join_touching()
+    grouping.join_insides()
+    grouping.join_raised_and_poles()
+    grouping.join_supported()
+    return grouping.relabelled()
 
 
 def split_instances(candidate: np.ndarray, depth: np.ndarray, rgb: np.ndarray, points: np.ndarray,
