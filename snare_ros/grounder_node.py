@@ -95,7 +95,6 @@ class GrounderNode(LifecycleNode):
         # Held while the model loads: a signal then shuts rclpy down only once the transition is over (the state
         # machine publishes it, and fails to on a context shut down under it).
         self.transition = threading.RLock()
-        self.watch_signals()
 
     def started(self) -> GrounderNode:
         """Configure and activate now when the autostart parameter says so (ros2 run, the launcher)."""
@@ -367,7 +366,11 @@ class GrounderNode(LifecycleNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run(lambda: [GrounderNode().started()], argv)
+    def make_nodes() -> list[GrounderNode]:
+        node = GrounderNode()
+        node.watch_signals()  # before the model loads: a signal then still gets its clean stop
+        return [node.started()]
+    return run(make_nodes, argv)
 
 
 if __name__ == "__main__":
