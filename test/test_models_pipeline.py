@@ -15,6 +15,8 @@ from snare_ros.models.checkpoint import read_checkpoint
 from snare_ros.models.training.evaluate import evaluate_checkpoint
 from snare_ros.models.training.train import main
 
+pytestmark = pytest.mark.integration  # the training CLI end to end (minutes of training on one core)
+
 torch.set_num_threads(1)  # the machine is shared; one thread is faster than two contended ones
 
 

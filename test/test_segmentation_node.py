@@ -24,6 +24,8 @@ from snare_ros.sim.objects.categories import build_object
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import SimWorld
 
+pytestmark = pytest.mark.integration  # node processes against frames and the sim
+
 SCENE_FILE = config_dir() / "scenes" / "two_blocks.json"
 OBJECTS = "/snare/objects"
 
