@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from rcl_interfaces.srv import ListParameters
 
 from snare_ros.bringup import HOSTED_NODES
 from snare_ros.probe import Probe
@@ -72,6 +73,11 @@ def test_each_executable_starts_as_ros2_run_would(workspace, probe, executable):
         return set(probe.node.get_node_names()) - {"colcon_probe"} == EXECUTABLES[executable]
 
     probe.spin_until(up, 120, f"the nodes of {executable}: {', '.join(sorted(EXECUTABLES[executable]))}")
+    for node in EXECUTABLES[executable]:  # the executable spins once every node is built (the grounder's model loaded)
+        client = probe.node.create_client(ListParameters, f"/{node}/list_parameters")
+        probe.spin_until(client.service_is_ready, 60, f"/{node}/list_parameters")
+        probe.wait_future(client.call_async(ListParameters.Request()), 120, f"{node} to answer")
+        probe.node.destroy_client(client)
     os.killpg(proc.pid, signal.SIGINT)
     out, _ = proc.communicate(timeout=20)
     assert proc.returncode == 0, out
