@@ -35,8 +35,6 @@ from snare_ros.robots.sim_robot import SimRobot
 from snare_ros.sim.scene import Scene, SceneError, SceneObject
 from snare_ros.sim.world import SimWorld
 
-SECOND = ("left_high", "right_high", "left", "right", "far_left", "far_right")
-
 
 @dataclass(frozen=True)
 class Method:
@@ -148,7 +146,7 @@ def main() -> None:
     episodes = [rng.choice(records) for _ in range(args.episodes)]
     models = {h: load_grounding_model(args.checkpoint, head=h) for h in {m.head for m in METHODS}}
     selectors = {m.name: ReferentSelector(models[m.head], SelectorConfig(
-        num_views=m.views, policy=m.policy, second_vantages=SECOND), seed=args.seed)
+        num_views=m.views, policy=m.policy), seed=args.seed)
         for m in METHODS}
     world = SimWorld()
     robot = SharedViewsRobot(world)
