@@ -102,7 +102,7 @@ RULES = [
     Rule(r"^(cd|source|colcon|ros2(?! topic (pub|echo) ))( |$)", "exempt", why=ROS_INSTALL),
     Rule(r"^ros2 topic pub ", "exempt", why="ros2cli is not on PyPI: the pipeline test publishes this very message"),
     Rule(r"^ros2 topic echo ", "exempt", why="ros2cli is not on PyPI: the pipeline test reads this topic"),
-    Rule(r"^\./run\.sh test$", "exempt", why="the test suite this test is part of"),
+    Rule(r"^\./run\.sh test( -m .*)?$", "exempt", why="the test suite this test is part of (or its unit lane)"),
     Rule(r"^\./run\.sh demo$", "run", {"--scenes": "1", "--dataset": "{tiny}", "--out": "{tmp}/demo"},
          why="one scene of the tiny dataset: set-up (seconds when done) and the whole demo"),
     Rule(r"^\.venv/bin/python -m snare_ros\.demo( |$)", "help", why="what ./run.sh demo runs, run there"),
