@@ -72,14 +72,19 @@ def test_each_executable_starts_as_ros2_run_would(workspace, probe, executable):
         assert proc.poll() is None, proc.stdout.read()
         return set(probe.node.get_node_names()) - {"colcon_probe"} == EXECUTABLES[executable]
 
-    probe.spin_until(up, 120, f"the nodes of {executable}: {', '.join(sorted(EXECUTABLES[executable]))}")
-    for node in EXECUTABLES[executable]:  # the executable spins once every node is built (the grounder's model loaded)
-        client = probe.node.create_client(ListParameters, f"/{node}/list_parameters")
-        probe.spin_until(client.service_is_ready, 60, f"/{node}/list_parameters")
-        probe.wait_future(client.call_async(ListParameters.Request()), 120, f"{node} to answer")
-        probe.node.destroy_client(client)
-    os.killpg(proc.pid, signal.SIGINT)
-    out, _ = proc.communicate(timeout=20)
+    try:
+        probe.spin_until(up, 120, f"the nodes of {executable}: {', '.join(sorted(EXECUTABLES[executable]))}")
+        for node in EXECUTABLES[executable]:  # it spins once every node is built (the grounder's model loaded)
+            client = probe.node.create_client(ListParameters, f"/{node}/list_parameters")
+            probe.spin_until(client.service_is_ready, 60, f"/{node}/list_parameters")
+            probe.wait_future(client.call_async(ListParameters.Request()), 120, f"{node} to answer")
+            probe.node.destroy_client(client)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:  # a failed wait must not leave the executable running
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
     assert proc.returncode == 0, out
     assert f"{ws}/install/snare_ros" in _imported_from(ws, env)
 
