@@ -67,26 +67,35 @@ def test_each_executable_starts_as_ros2_run_would(workspace, probe, executable):
     script = f"source install/setup.bash && exec {exe}"
     proc = subprocess.Popen(["bash", "-c", script], cwd=ws, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
-
-    def up() -> bool:  # exactly its nodes (an earlier executable's have left the graph)
-        assert proc.poll() is None, proc.stdout.read()
-        return set(probe.node.get_node_names()) - {"colcon_probe"} == EXECUTABLES[executable]
-
     try:
-        probe.spin_until(up, 120, f"the nodes of {executable}: {', '.join(sorted(EXECUTABLES[executable]))}")
-        for node in EXECUTABLES[executable]:  # it spins once every node is built (the grounder's model loaded)
-            client = probe.node.create_client(ListParameters, f"/{node}/list_parameters")
-            probe.spin_until(client.service_is_ready, 60, f"/{node}/list_parameters")
-            probe.wait_future(client.call_async(ListParameters.Request()), 120, f"{node} to answer")
-            probe.node.destroy_client(client)
+        wait_until_up(probe, proc, EXECUTABLES[executable])
         os.killpg(proc.pid, signal.SIGINT)
         out, _ = proc.communicate(timeout=20)
-    finally:  # a failed wait must not leave the executable running
+    finally:  # a failed start must not leave nodes running into the next tests
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 0, out
     assert f"{ws}/install/snare_ros" in _imported_from(ws, env)
+
+
+def wait_until_up(probe: Probe, proc: subprocess.Popen, nodes: set[str]) -> None:
+    """Until exactly these nodes are in the graph (an earlier executable's have left it) and each answers
+    list_parameters: the executable spins once every node is built (the grounder's model loaded)."""
+
+    def names() -> set[str]:
+        assert proc.poll() is None, proc.stdout.read()
+        return set(probe.node.get_node_names()) - {"colcon_probe"}
+
+    try:
+        probe.spin_until(lambda: names() == nodes, 120, f"the nodes {', '.join(sorted(nodes))}")
+    except TimeoutError as err:
+        raise AssertionError(f"{err}; the graph has {', '.join(sorted(names()))}") from err
+    for node in nodes:
+        client = probe.node.create_client(ListParameters, f"/{node}/list_parameters")
+        probe.spin_until(client.service_is_ready, 60, f"/{node}/list_parameters")
+        probe.wait_future(client.call_async(ListParameters.Request()), 120, f"{node} to answer")
+        probe.node.destroy_client(client)
 
 
 def _imported_from(ws: Path, env: dict) -> str:
