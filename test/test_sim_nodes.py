@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, JointState
 from snare_msgs.action import MoveToVantage
 from snare_msgs.msg import VantageTable
 
@@ -23,6 +23,7 @@ pytestmark = pytest.mark.integration
 TOPICS = {"/wrist_camera/color/image_raw": Image, "/wrist_camera/depth/image_raw": Image,
           "/wrist_camera/color/camera_info": CameraInfo, "/wrist_camera/pose": PoseStamped}
 RED_BOX_TOP = np.array([0.5, -0.08, 0.12])
+JOINTS = "/joint_states"
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +35,7 @@ def probe(ros, tmp_path_factory):
         for topic, msg_type in TOPICS.items():
             p.subscribe(msg_type, topic, qos.SENSOR)
         p.subscribe(VantageTable, "/arm/vantages", qos.LATCHED)
+        p.subscribe(JointState, JOINTS, qos.RESULTS)  # deep: the test reads a whole move's states
         p.moves = ActionClient(p.node, MoveToVantage, "/arm/move_to_vantage")
         p.spin_until(lambda: all(len(p.inbox[t]) >= 3 for t in TOPICS), 60, "three frames on every camera topic")
         yield p
@@ -100,22 +102,26 @@ def test_unreachable_goals_abort_with_a_message_and_the_arm_stays_usable(probe):
     assert move(probe, "initial").result.success
 
 
+def nanoseconds(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
 def frames_during_a_move(probe, vantage: str) -> int:
-    """Colour frames stamped between the first and the last feedback of a move (the arm in motion)."""
-    feedback = []
-    assert probe.moves.wait_for_server(timeout_sec=10)
-    future = probe.moves.send_goal_async(MoveToVantage.Goal(vantage=vantage),
-                                         feedback_callback=lambda _f: feedback.append(probe.node.get_clock().now()))
-    handle = probe.wait_future(future, 10, "goal acceptance")
-    assert probe.wait_future(handle.get_result_async(), 60, f"the move to {vantage}").result.success
-    first, last = (t.nanoseconds for t in (feedback[0], feedback[-1]))
-    assert last - first > 1e9, "the move was too short to see whether frames pause"
-    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in probe.inbox["/wrist_camera/color/image_raw"]]
-    return sum(first < t < last for t in stamps)
+    """Colour frames stamped while the arm moved: between the first and the last joint state (stamped by the
+    sim process, as the frames are) that differs from the one before, whenever the test process reads them."""
+    states = probe.inbox[JOINTS]
+    start = len(states)
+    assert move(probe, vantage).result.success
+    probe.spin_until(lambda: len(states) > start + 3 and np.allclose(states[-1].position, states[-2].position),
+                     10, "the joint states after the move")
+    moving = [nanoseconds(b) for a, b in zip(states[start:], states[start + 1:], strict=False)
+              if not np.allclose(a.position, b.position, atol=1e-4)]
+    assert moving and moving[-1] - moving[0] > 1e9, "the move was too short to see whether frames pause"
+    return sum(moving[0] < nanoseconds(m) < moving[-1] for m in probe.inbox["/wrist_camera/color/image_raw"])
 
 
 def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
-    probe.set_parameters("sim", real_time_factor=1.0)
+    probe.set_parameters("sim", real_time_factor=0.5)  # far_left to far_right is about 1 s of motion at 1
     try:
         assert frames_during_a_move(probe, "far_left") == 0
         probe.set_parameters("camera", stream_while_moving=True)
