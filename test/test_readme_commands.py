@@ -138,7 +138,7 @@ RULES = [
     Rule(r"^benchmarks/models\.py ", "help",
          why="its smallest size trains on 4,000 synthetic records (3 minutes); test_models_heads.py trains the heads"),
     Rule(r"^benchmarks/simsnare_views\.py ", "smaller", {"--objects": "1"}),
-    Rule(r"^benchmarks/episodes\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
+    Rule(r"^(\.venv/bin/python )?benchmarks/episodes\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
     Rule(r"^\.venv/bin/python -m snare_ros\.parameter_docs$", "run",
          why="writes nothing when the docs are current (test_readme_tables.py checks they are)"),
     Rule(r"^(\.venv/bin/python )?benchmarks/pipeline\.py ", "help",
