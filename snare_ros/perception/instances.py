@@ -51,7 +51,7 @@ class SplitConfig:
     hold_reach_m: float = 0.05  # a raised region narrower than hold_max_width_m is held by the nearest region
     hold_max_width_m: float = 0.02  # this close in 3D (a handle)
     pole_width_m: float = 0.015  # a region on the table narrower than this is a leg or post of what it touches
-    pole_reach_m: float = 0.02  # in 3D, or horizontally from what stands over its top (hidden under a seat)
+    pole_reach_m: float = 0.02  # in 3D (or attach_m horizontally from what stands over its top, hidden under a seat)
     attach_m: float = described(0.01, "A thin colour region off the table this close in 3D to another region is "
                                 "attached to it, even seen behind it (a handle whose joint the body hides)", 0.0, 1.0)
     behind_share: float = 0.2  # of its border hidden behind another region: a raised region seen behind it stays apart
@@ -237,8 +237,8 @@ def _border_lengths(labels: np.ndarray, count: int) -> np.ndarray:
 
 
 class NearestRegion:
-    """Which region lies nearest in 3D to a given one, or over it. Points are thinned to every
-    GAP_STRIDE-th pixel each way: plenty to find a handle's attachment or a leg's seat."""
+    """Which regions lie near a given one in 3D, or over it. Points are thinned to every GAP_STRIDE-th
+    pixel each way: plenty to find a handle's attachment or a leg's seat."""
 
     def __init__(self, labels: np.ndarray, points: np.ndarray, height: np.ndarray) -> None:
         grid = (slice(None, None, GAP_STRIDE),) * 2
@@ -246,34 +246,35 @@ class NearestRegion:
         kept = (thin_labels > 0) & np.isfinite(thin_points).all(axis=-1) & np.isfinite(thin_height)
         self.owner, self.where, self.height = thin_labels[kept], thin_points[kept], thin_height[kept]
 
-    def _closest(self, mine: np.ndarray, able: np.ndarray, reach: float, dims: slice) -> int | None:
+    def _distances(self, mine: np.ndarray, able: np.ndarray, reach: float,
+                   dims: slice = slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        """Owners of the able points and their distances to the nearest of mine (inf beyond reach)."""
         if not mine.any() or not able.any():
-            return None
+            return np.zeros(0, self.owner.dtype), np.zeros(0)
         distance, _ = cKDTree(self.where[mine][:, dims]).query(self.where[able][:, dims], distance_upper_bound=reach)
-        return int(self.owner[able][np.argmin(distance)]) if np.isfinite(distance).any() else None
-
-    def attached(self, region: int, eligible: np.ndarray, reach: float) -> set[int]:
-        """The eligible labels with points within reach of region's in 3D."""
-        mine, able = self.owner == region, eligible[self.owner] & (self.owner != region)
-        if not mine.any() or not able.any():
-            return set()
-        distance, _ = cKDTree(self.where[mine]).query(self.where[able], distance_upper_bound=reach)
-        return {int(label) for label in np.unique(self.owner[able][np.isfinite(distance)])}
+        return self.owner[able], distance
 
     def __call__(self, region: int, eligible: np.ndarray, reach: float) -> int | None:
         """The eligible label (a boolean per label) nearest to region within reach, or None."""
-        return self._closest(self.owner == region, eligible[self.owner] & (self.owner != region), reach,
-                             slice(None))
+        owners, distance = self._distances(self.owner == region, eligible[self.owner] & (self.owner != region), reach)
+        return int(owners[np.argmin(distance)]) if np.isfinite(distance).any() else None
 
-    def over(self, region: int, eligible: np.ndarray, reach: float) -> int | None:
-        """The eligible label with points higher than region's top and within reach of it horizontally
-        (what a leg holds up, its own top hidden under it), or None."""
+    def attached(self, region: int, eligible: np.ndarray, reach: float) -> set[int]:
+        """The eligible labels with points within reach of region's in 3D."""
+        owners, distance = self._distances(self.owner == region, eligible[self.owner] & (self.owner != region), reach)
+        return {int(label) for label in np.unique(owners[np.isfinite(distance)])}
+
+    def over(self, region: int, eligible: np.ndarray, reach: float) -> set[int]:
+        """The eligible labels with points higher than region's top and within reach of it horizontally:
+        what a leg holds up, its own top hidden under it."""
         mine = self.owner == region
         if not mine.any():
-            return None
+            return set()
         top = self.height[mine].max()
-        return self._closest(mine & (self.height >= top - reach),
-                             eligible[self.owner] & (self.owner != region) & (self.height > top), reach, slice(0, 2))
+        owners, distance = self._distances(mine & (self.height >= top - reach),
+                                           eligible[self.owner] & (self.owner != region) & (self.height > top),
+                                           reach, slice(0, 2))
+        return {int(label) for label in np.unique(owners[np.isfinite(distance)])}
 
 
 def _is_ball(points: np.ndarray, config: SplitConfig) -> bool:
@@ -395,10 +396,16 @@ class _Grouping:
 
     def join_pole(self, region: int) -> None:
         """A leg or post joins what it touches in 3D and what stands over its top."""
-        for holder in (self.nearest(region, self.solid, self.config.pole_reach_m),
-                       self.nearest.over(region, self.solid, self.config.pole_reach_m)):
-            if holder is not None:
-                self.join(region, holder)
+        cfg = self.config
+        touched = self.nearest(region, self.solid, cfg.pole_reach_m)
+        box = self.boxes[region]
+        foot = ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2)
+        margin = cfg.attach_m
+        over = {other for other in self.nearest.over(region, self.solid, cfg.pole_reach_m)
+                if self.boxes[other][0] - margin <= foot[0] <= self.boxes[other][2] + margin
+                and self.boxes[other][1] - margin <= foot[1] <= self.boxes[other][3] + margin}
+        for holder in over | ({touched} - {None}):
+            self.join(region, holder)
 
     def join_raised_and_poles(self) -> None:
         cfg = self.config
@@ -409,16 +416,21 @@ class _Grouping:
                 self.join_pole(region)
 
     def join_supported(self) -> None:
-        """An unsupported region stands over a part of the object whose footprint it overlaps, or within it."""
+        """An unsupported region stands over a part of the object whose footprint it overlaps, or within it;
+        a flat region that such an object hides and whose footprint overlaps it is its base (a stand's foot)."""
         groups: dict[int, list[int]] = {}
         for label in range(1, self.count):
             groups.setdefault(self.root(label), []).append(label)
-        boxes = self.boxes
-        for region in np.flatnonzero(self.unsupported):
+        boxes, cfg = self.boxes, self.config
+        for region in np.flatnonzero(self.unsupported | self.flat):
             for members in groups.values():
                 group_box = np.concatenate([boxes[members, :2].min(axis=0), boxes[members, 2:].max(axis=0)])
-                if region not in members and _overlap(boxes[region], group_box) >= self.config.min_support_overlap:
+                if region in members or _overlap(boxes[region], group_box) < cfg.min_support_overlap:
+                    continue
+                if self.unsupported[region]:
                     self.hold(region, max(members, key=lambda m: _overlap(boxes[region], boxes[m])))
+                elif sum(self.hidden_by(m, region) for m in members) >= cfg.min_contact_px:
+                    self.join(region, members[0])
 
     def relabelled(self) -> np.ndarray:
         return np.array([self.root(label) for label in range(self.count)], np.int32)[self.labels]
