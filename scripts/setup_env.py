@@ -105,7 +105,8 @@ def main() -> None:
     step("requirements", digest(ROOT / "requirements.txt", ROOT / "constraints.txt"), install_requirements)
     step("rosidl-exports", digest(ROOT / "scripts" / "setup_env.py"), fix_rosidl_exports)
     step("snare_msgs", digest(ROOT / "msg_defs"), build_messages)
-    step("snare_ros", digest(ROOT / "setup.py", ROOT / "setup.cfg"), install_package)
+    step("snare_ros", digest(ROOT / "setup.py", ROOT / "setup.cfg", ROOT / "snare_ros" / "executables.py"),
+         install_package)  # setup.py makes the console scripts from executables.py
 
 
 if __name__ == "__main__":

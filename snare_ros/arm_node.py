@@ -19,8 +19,9 @@ from std_msgs.msg import Header
 
 from snare_ros import qos
 from snare_ros.node_runner import ParameterError
-from snare_ros.parameters import ConfigParameters, described
+from snare_ros.parameters import described
 from snare_ros.ros_io import msg_to_pose, pose_to_msg, to_stamp
+from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.panda import ARM_JOINTS, UnreachableError
 from snare_ros.sim.world import DEFAULT_VANTAGES, SimWorld, Vantage
 

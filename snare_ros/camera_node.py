@@ -12,8 +12,9 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from snare_ros import qos
-from snare_ros.parameters import ConfigParameters, described
+from snare_ros.parameters import described
 from snare_ros.ros_io import camera_info, numpy_to_image, pose_to_msg
+from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.world import SimWorld
 

@@ -34,11 +34,12 @@ from snare_ros import qos
 from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.debug_image import debug_image
 from snare_ros.node_runner import ParameterError, run
-from snare_ros.parameters import ConfigParameters, build, described
+from snare_ros.parameters import build, described
 from snare_ros.referent import Answer, Progress, ReferentSelector, RequestError, SelectorConfig, Status
 from snare_ros.requests import SequenceGaps, request_ids
 from snare_ros.robots.ros_robot import RosRobot
 from snare_ros.ros_io import image_to_numpy, numpy_to_image, point
+from snare_ros.ros_parameters import ConfigParameters
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from std_srvs.srv import Trigger
 
 from snare_ros import qos
 from snare_ros.node_runner import run
-from snare_ros.parameters import ConfigParameters, declare_config, described
+from snare_ros.parameters import described
 from snare_ros.perception import Detection, ObjectTracker, Segmenter, SegmenterConfig
 from snare_ros.perception.sync import DropOldestQueue, StampMatcher
 from snare_ros.ros_io import (
@@ -30,6 +30,7 @@ from snare_ros.ros_io import (
     point,
     to_stamp,
 )
+from snare_ros.ros_parameters import ConfigParameters, declare_config
 
 TOPICS = {
     "color": (Image, "wrist_camera/color/image_raw"),

@@ -19,7 +19,8 @@ from std_srvs.srv import Trigger
 from snare_ros import qos
 from snare_ros.launcher import config_dir
 from snare_ros.node_runner import ParameterError
-from snare_ros.parameters import ConfigParameters, described
+from snare_ros.parameters import described
+from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene, read_scene_file
 from snare_ros.sim.world import PHYSICS_HZ, SimWorld, check_scene

@@ -10,7 +10,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from snare_ros.node_runner import ParameterError
-from snare_ros.parameters import ConfigParameters, build, check_values, declare_config, described, schema
+from snare_ros.parameters import build, check_values, described, schema
+from snare_ros.ros_parameters import ConfigParameters, declare_config
 
 NODE_NAMES = (f"schema_test_{i}" for i in itertools.count())
 
