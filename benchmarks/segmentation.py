@@ -91,7 +91,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tolerance", type=float, default=0.04, help="id association tolerance, metres")
     args = parser.parse_args()
-    camera = yaml.safe_load((config_dir() / "sim.yaml").read_text())["camera"]["ros__parameters"]
+    camera = yaml.safe_load((config_dir() / "sim.yaml").read_text())["/**/camera"]["ros__parameters"]
     frame_period = 1.0 / float(camera["rate_hz"])
     world, segmenter = SimWorld(), Segmenter(seed=args.seed)
     rng = np.random.default_rng(args.seed)
