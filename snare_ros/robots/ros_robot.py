@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 from rclpy.time import Time
 from snare_msgs.action import MoveToVantage
 from snare_msgs.msg import SegmentedView, VantageTable
@@ -28,6 +29,9 @@ from snare_ros.timing import LookTimes, Timings
 Check = Callable[[str], None]
 ARM_ACTION = "arm/move_to_vantage"
 VIEWS = "snare/objects"
+# A request to a just-restarted server can be lost while discovery still matches its services: nothing would
+# ever answer it, so a goal or result request unanswered this long is sent again.
+RESEND_S = 5.0
 
 
 class RosRobot:
@@ -84,10 +88,10 @@ class RosRobot:
             raise RequestError(Status.ERROR,
                                f"the arm's {self.node.resolve_topic_name(ARM_ACTION)} action server is not up")
         sent = time.monotonic()
-        handle = self.wait(self.arm.send_goal_async(MoveToVantage.Goal(vantage=vantage)), self.move_timeout,
-                           "the arm")
+        handle = self.wait(lambda: self.arm.send_goal_async(MoveToVantage.Goal(vantage=vantage)),
+                           self.move_timeout, "the arm to take the goal")
         accepted = time.monotonic()
-        outcome = self.wait(handle.get_result_async(), self.move_timeout, "the arm").result
+        outcome = self.wait(handle.get_result_async, self.move_timeout, "the arm's move").result
         self.timings.arm_wait += accepted - sent + outcome.wait_seconds
         self.timings.motion += time.monotonic() - accepted - outcome.wait_seconds
         self.timings.motion_sim_s += outcome.motion_seconds
@@ -123,12 +127,22 @@ class RosRobot:
                 self.check("looking")
                 self.seen.wait(min(remaining, 0.2))
 
-    def wait(self, future, timeout: float, what: str):
+    def wait(self, request: Callable[[], Future], timeout: float, what: str):
+        """The result of the first of request()'s futures to finish, asking again every RESEND_S meanwhile."""
         done = threading.Event()
-        future.add_done_callback(lambda _f: done.set())
-        deadline = time.monotonic() + timeout
+        futures: list[Future] = []
+
+        def ask() -> None:
+            futures.append(request())
+            futures[-1].add_done_callback(lambda _f: done.set())
+
+        ask()
+        deadline, resend = time.monotonic() + timeout, time.monotonic() + RESEND_S
         while not done.wait(min(0.2, max(0.0, deadline - time.monotonic()))):
             self.check(f"waiting for {what}")
             if time.monotonic() >= deadline:
                 raise RequestError(Status.ERROR, f"no answer from {what} within {timeout:g} s")
-        return future.result()
+            if time.monotonic() >= resend:
+                ask()
+                resend = time.monotonic() + RESEND_S
+        return next(f for f in futures if f.done()).result()
