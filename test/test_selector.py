@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
+from snare_ros.models.grounding import Decision
 from snare_ros.referent import DECIDING, LOOKING, MOVING, ReferentSelector, RequestError, SelectorConfig, Status
 from snare_ros.robots import SeenObject
 
@@ -23,16 +24,6 @@ class FakeTokenizer:
         return [text.lower()] if text.lower() in self.words else list(text)
 
 
-@dataclass(frozen=True)
-class FakeDecision:
-    probabilities: np.ndarray
-    estimated_views: np.ndarray
-
-    @property
-    def confidence(self) -> float:
-        return float(self.probabilities.max())
-
-
 @dataclass
 class FakeModel:
     """A crop's feature is its object's id; decide() gives each id the weight in `scores` (default 1)."""
@@ -48,12 +39,12 @@ class FakeModel:
     def encode_images(self, crops: list[np.ndarray]) -> np.ndarray:
         return np.array([np.full(3, float(c[0, 0, 0])) for c in crops])
 
-    def decide(self, text_feature: np.ndarray, image_features: np.ndarray) -> FakeDecision:
+    def decide(self, text_feature: np.ndarray, image_features: np.ndarray) -> Decision:
         if np.isnan(image_features).any():
             raise ValueError("a broken crop")
         self.decided.append(image_features.shape[:2])
         weights = np.array([self.scores.get(int(ids[0]), 1.0) for ids in image_features[:, :, 0]])
-        return FakeDecision(weights / weights.sum(), np.zeros(image_features.shape[:2], int))
+        return Decision(weights / weights.sum(), np.zeros(image_features.shape[:2], int))
 
     def view_gain(self, steps: int) -> float:
         return self.gain.get(steps % 8, 0.0)
