@@ -17,13 +17,14 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from snare_ros import qos
+from snare_ros.constants import PHYSICS_HZ
 from snare_ros.launcher import config_dir
 from snare_ros.node_runner import ParameterError
 from snare_ros.parameters import described
 from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene, read_scene_file
-from snare_ros.sim.world import PHYSICS_HZ, SimWorld, check_scene
+from snare_ros.sim.world import SimWorld, check_scene
 
 CLOCK_HZ = 50.0
 # A render holds the GIL for a frame's time; the clock catches up after such stalls, not after longer ones.

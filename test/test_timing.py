@@ -5,7 +5,8 @@ import time
 import pytest
 from rclpy.parameter import Parameter
 
-from snare_ros.sim.world import PHYSICS_HZ, SimWorld
+from snare_ros.constants import PHYSICS_HZ
+from snare_ros.sim.world import SimWorld
 from snare_ros.sim_node import MAX_LAG_S, SimNode
 from snare_ros.timing import STAGES, LookTimes, Timings
 
