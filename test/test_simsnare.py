@@ -10,7 +10,7 @@ import pytest
 
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
-from snare_ros.dataset.simsnare.expressions import candidate_claims, describe, discriminative
+from snare_ros.dataset.simsnare.expressions import Claim, candidate_claims, describe, discriminative
 from snare_ros.dataset.simsnare.generate import (
     FOLDS,
     PRESETS,
@@ -22,8 +22,9 @@ from snare_ros.dataset.simsnare.generate import (
 )
 from snare_ros.dataset.simsnare.language import COLOR_WORDS
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
+from snare_ros.dataset.simsnare.visibility import Look, color_distance, measure_view, parts_made_out
 from snare_ros.dataset.snare_format import load_records, view_key
-from snare_ros.sim.objects import build_object, spawn_object
+from snare_ros.sim.objects import PALETTE, build_object, spawn_object
 from snare_ros.sim.objects.catalogue import load_object
 
 TINY = PRESETS["tiny"]
@@ -41,7 +42,7 @@ def objects_index(out):
 
 
 def facts_of(out):
-    return {i: object_facts(load_object(out, i), e["visible"], e["countable"]) for i, e in objects_index(out).items()}
+    return {i: object_facts(load_object(out, i), Look.from_json(e)) for i, e in objects_index(out).items()}
 
 
 def test_records_and_views_round_trip_through_the_snare_reader(dataset):
@@ -90,11 +91,50 @@ def test_every_written_expression_is_discriminative_and_blind_ones_have_no_colou
                 assert not any(w.strip(".,").lower() in COLOR_WORDS for w in record.annotation.split())
 
 
+def unseen(model) -> Look:
+    """A look at model in which no part can be made out."""
+    roles = model.attributes["parts"]
+    return Look({r: [] for r in roles}, {r: [] for r in roles}, {r: 0 for r in roles}, {r: 0.0 for r in roles},
+                {model.attributes["color"]: 1.0}, 1.0)
+
+
 def test_claims_about_parts_need_a_view_that_shows_them():
-    mug = object_facts(build_object("mug", 0), {}, {})
-    other = dict(mug)
-    hidden = [c for c in candidate_claims(mug, other, visual=False) if c.role]
+    mug = build_object("mug", 0)
+    facts = object_facts(mug, unseen(mug))
+    hidden = [c for c in candidate_claims(facts, dict(facts), visual=False) if c.role]
     assert hidden == []
+
+
+def test_a_part_the_colour_of_what_it_sits_on_cannot_be_made_out():
+    model = build_object("mug", 0)
+    labels = np.full((40, 60), -1)
+    labels[5:35, 5:35] = 0
+    labels[12:20, 12:20] = 1
+    measures = [measure_view(labels, 2)] * NUM_VIEWS
+    for color, made_out in ((model.parts[0].color, False), (next(c for c in PALETTE if c != model.parts[0].color
+                                                                   and color_distance(c, model.parts[0].color) > 40),
+                                                              True)):
+        model.parts[1].color = color
+        assert parts_made_out(model, measures)[:, 1].all() == made_out
+    labels[12:20, 12:20] = 0
+    labels[12:20, 33:50] = 1  # a handle sticking out of the body: its outline is mostly against the background
+    model.parts[1].color = model.parts[0].color
+    assert parts_made_out(model, [measure_view(labels, 2)] * NUM_VIEWS)[:, 1].all()
+
+
+def test_claims_need_a_visible_margin_over_the_other_object():
+    mug = object_facts(build_object("mug", 0), unseen(build_object("mug", 0)))
+    slightly_taller = {**mug, "proportion": mug["proportion"] * 1.1}
+    much_taller = {**mug, "proportion": mug["proportion"] * 1.5}
+    taller = Claim("bigger", "height", direction=1)
+    assert taller.verdict(slightly_taller, mug) is None and taller.verdict(much_taller, mug) is True
+    assert taller.verdict(mug, much_taller) is False
+    mixed = {**mug, "color_share": {"red": 0.45, "blue": 0.4, "white": 0.15}, "color": "red"}
+    assert Claim("color", "red").verdict(mixed, mug) is None
+    assert Claim("color", "blue").verdict(mixed, mug) is None and Claim("color", "white").verdict(mixed, mug) is False
+    four_legs = {**mug, "parts": {"leg": 4}, "countable": {"leg": []}, "seen_count": {"leg": 3}}
+    assert Claim("count", role="leg", number=2).verdict(four_legs, mug) is False
+    assert Claim("count", role="leg", number=4).verdict(four_legs, mug) is None
 
 
 def test_some_parts_are_seen_only_from_some_views(dataset):
@@ -149,7 +189,8 @@ def test_load_object_spawns_the_dataset_object(dataset):
     out, _ = dataset
     object_id, entry = next(iter(objects_index(out).items()))
     model = load_object(out, object_id)
-    assert model.object_id == object_id and model.attributes == entry["attributes"]
+    shown_colors = {"color": entry["attributes"]["color"], "colors": entry["attributes"]["colors"]}
+    assert model.object_id == object_id and {**model.attributes, **shown_colors} == entry["attributes"]
     client = p.connect(p.DIRECT)
     try:
         body = spawn_object(client, model, (0.5, 0.0), 0.0)

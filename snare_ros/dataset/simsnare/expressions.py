@@ -11,6 +11,7 @@ and "countable" (role -> views showing all of them).
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,11 +27,19 @@ from .language import (
     NUMBER_WORDS,
     PART_COMPARATIVES,
     PARTS,
+    SHAPE_MEASURES,
+    SHAPE_OPPOSITES,
     SHAPE_PHRASES,
 )
+from .visibility import MIN_VIEWS_SHOWN
 
-SIZE_RATIO = 1.2
-PART_SIZE_RATIO = 1.3
+# Margins a person can see in the views: proportions (silhouette height/width) and a part's share
+# of its object's pixels.
+PROPORTION_RATIO = 1.25
+PART_SHARE_RATIO = 1.5
+# Colour shares of an object's pixels: a main colour covers at least MAIN_SHARE of them; a colour
+# under TRACE_SHARE is not there to the eye; an accent covers at least ACCENT_SHARE.
+MAIN_SHARE, TRACE_SHARE, ACCENT_SHARE, MONO_SHARE = 0.5, 0.02, 0.08, 0.97
 WEIGHTS = {
     True: {"color": 5.0, "part_color": 1.2, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
            "count": 0.6, "lacks": 0.3, "shape": 0.8, "bigger": 0.5, "part_bigger": 0.2, "noun": 1.0},
@@ -54,38 +63,110 @@ class Claim:
     direction: int = 0
 
     def holds(self, obj: dict, other: dict) -> bool:
-        """Is the claim true of obj, with other the object it is told apart from?"""
-        parts = obj["parts"]
+        """Do the views show the claim true of obj, told apart from other?"""
+        return self.verdict(obj, other) is True
+
+    def fails(self, obj: dict, other: dict) -> bool:
+        """Do the views show the claim false of obj?"""
+        return self.verdict(obj, other) is False
+
+    def verdict(self, obj: dict, other: dict) -> bool | None:
+        """True or False where the views show it, None where a person looking could not tell."""
         if self.kind == "noun":
             return self.value in NOUNS[obj["category"]]
-        if self.kind == "color":
-            return obj["color"] == self.value
-        if self.kind == "not_color":
-            return obj["color"] != self.value
-        if self.kind == "mono":
-            return obj["colors"] == [self.value]
-        if self.kind == "also_color":
-            return self.value in obj["colors"] and obj["color"] != self.value
+        if self.kind in COLOR_VERDICTS:
+            return COLOR_VERDICTS[self.kind](obj["color_share"].get(self.value, 0.0), obj["color"] == self.value)
+        if self.kind in ("has", "lacks"):
+            has = part_verdict(obj, self.role)
+            return has if has is None or self.kind == "has" else not has
         if self.kind == "part_color":
-            return obj["part_colors"].get(self.role) == self.value
-        if self.kind == "has":
-            return parts.get(self.role, 0) > 0
-        if self.kind == "lacks":
-            return parts.get(self.role, 0) == 0
+            return part_color_verdict(obj, self.role, self.value)
         if self.kind == "count":
-            return parts.get(self.role, 0) == self.number
+            return count_verdict(obj, self.role, self.number)
         if self.kind == "shape":
-            return self.value in obj["shape"]
+            return shape_verdict(obj, other, self.value)
         if self.kind == "bigger":
-            return larger(obj[self.value], other[self.value], self.direction, SIZE_RATIO)
+            sign = self.direction if self.value == "height" else -self.direction
+            return compare(obj["proportion"], other["proportion"], sign, PROPORTION_RATIO)
         if self.kind == "part_bigger":
-            mine, theirs = obj["part_sizes"].get(self.role), other["part_sizes"].get(self.role)
-            return mine is not None and theirs is not None and larger(mine, theirs, self.direction, PART_SIZE_RATIO)
+            mine, theirs = obj["part_share"].get(self.role, 0.0), other["part_share"].get(self.role, 0.0)
+            return compare(mine, theirs, self.direction, PART_SHARE_RATIO) if mine and theirs else None
         raise ValueError(f"unknown claim kind {self.kind!r}")
 
+    def to_json(self, telling: bool) -> dict:
+        return {"kind": self.kind, "value": self.value, "role": self.role, "number": self.number,
+                "direction": self.direction, "telling": telling}
 
-def larger(mine: float, theirs: float, direction: int, ratio: float) -> bool:
-    return mine > theirs * ratio if direction > 0 else mine * ratio < theirs
+
+def three_way(true: bool, false: bool) -> bool | None:
+    return True if true else False if false else None
+
+
+COLOR_VERDICTS = {
+    "color": lambda share, main: three_way(main and share >= MAIN_SHARE, share < MAIN_SHARE / 2),
+    "not_color": lambda share, main: three_way(share < TRACE_SHARE, main and share >= MAIN_SHARE),
+    "mono": lambda share, main: three_way(share >= MONO_SHARE, share < MONO_SHARE - 0.1),
+    "also_color": lambda share, main: three_way(not main and share >= ACCENT_SHARE, share < TRACE_SHARE / 2),
+}
+
+
+def part_verdict(obj: dict, role: str) -> bool | None:
+    """Has obj the part? True where enough views show it, False where it has none, else None."""
+    if obj["parts"].get(role, 0) == 0:
+        return False
+    return True if len(obj["visible"].get(role, ())) >= MIN_VIEWS_SHOWN else None
+
+
+def part_color_verdict(obj: dict, role: str, color: str) -> bool | None:
+    has = part_verdict(obj, role)
+    if has is not True:
+        return has
+    colors = obj["role_colors"][role]
+    return True if colors == [color] else False if color not in colors else None
+
+
+def count_verdict(obj: dict, role: str, number: int) -> bool | None:
+    """True where one view shows exactly that many apart; False where it has none or more are seen."""
+    count, seen = obj["parts"].get(role, 0), obj["seen_count"].get(role, 0)
+    if count == 0 or seen > number:
+        return False
+    if count == number and obj["countable"].get(role):
+        return True
+    return False if obj["countable"].get(role) else None
+
+
+def shape_verdict(obj: dict, other: dict, word: str) -> bool | None:
+    """A shape word is true of obj where its recipe says so and the views measure it (by a margin
+    against the other object) where they can; false where obj has an opposite word that they show."""
+    measured = SHAPE_MEASURES.get(word)
+    if measured is None:
+        margin = True
+    else:
+        quantity, sign = measured
+        margin = compare(measure(obj, quantity), measure(other, quantity), sign, ratio_of(quantity)) is True
+    if word in obj["shape"]:
+        return True if margin else None
+    opposite = any(w in obj["shape"] for w in SHAPE_OPPOSITES.get(word, ()))
+    if measured is None:
+        return False if opposite else None
+    reverse = compare(measure(obj, quantity), measure(other, quantity), -sign, ratio_of(quantity)) is True
+    return False if opposite and reverse else None
+
+
+def ratio_of(quantity: str) -> float:
+    return PROPORTION_RATIO if quantity == "proportion" else PART_SHARE_RATIO
+
+
+def measure(obj: dict, quantity: str) -> float:
+    return obj["proportion"] if quantity == "proportion" else obj["part_share"].get(quantity, 0.0)
+
+
+def compare(mine: float, theirs: float, sign: int, ratio: float) -> bool | None:
+    """True where mine exceeds theirs by the ratio (in the sign's direction), False where the reverse
+    holds, else None."""
+    if sign < 0:
+        mine, theirs = theirs, mine
+    return three_way(mine > theirs * ratio, mine * ratio < theirs) if mine > 0 and theirs > 0 else None
 
 
 @dataclass(frozen=True)
@@ -102,39 +183,57 @@ def view_dependent(claim: Claim, referent: dict, distractor: dict) -> bool:
 
 
 def discriminative(claims: tuple[Claim, ...], referent: dict, distractor: dict) -> bool:
-    return all(c.holds(referent, distractor) for c in claims) and \
-        not all(c.holds(distractor, referent) for c in claims)
+    """Every claim shown true of the referent, and at least one shown false of the distractor."""
+    return all(c.holds(referent, distractor) for c in claims) and any(c.fails(distractor, referent) for c in claims)
 
 
-def candidate_claims(referent: dict, distractor: dict, visual: bool) -> list[Claim]:
-    """Every claim true of the referent that a person could check by looking (or, blindfolded, touching)."""
+def proposed_claims(referent: dict, distractor: dict, visual: bool) -> list[Claim]:
+    """What the recipes make true of the referent and a person could check by looking (or, for
+    blind expressions, by shape alone), before the views are consulted."""
     claims = [Claim("noun", w) for w in NOUNS[referent["category"]]]
     for role, n in referent["parts"].items():
-        if not referent["visible"].get(role) or not (visual or PARTS[role][2]):
+        if not (visual or PARTS[role][2]):
             continue
         claims.append(Claim("has", role=role))
-        if role in COUNTABLE and referent["countable"].get(role):
+        if role in COUNTABLE:
             claims.append(Claim("count", role=role, number=n))
-        if visual:
-            claims.append(Claim("part_color", referent["part_colors"][role], role))
+        if visual and len(referent["role_colors"][role]) == 1:
+            claims.append(Claim("part_color", referent["role_colors"][role][0], role))
         claims += [Claim("part_bigger", role=role, direction=d) for d in (1, -1)]
-    for role in distractor["parts"]:
-        if distractor["visible"].get(role) and (visual or PARTS[role][2]):
-            claims.append(Claim("lacks", role=role, number=distractor["parts"][role]))
+    claims += [Claim("lacks", role=role, number=n) for role, n in distractor["parts"].items()
+               if role not in referent["parts"] and (visual or PARTS[role][2])]
     claims += [Claim("shape", w) for w in referent["shape"]]
     claims += [Claim("bigger", dim, direction=d) for dim in ("height", "width") for d in (1, -1)]
     if visual:
         claims += [Claim("color", referent["color"]), Claim("not_color", distractor["color"]),
                    Claim("mono", referent["color"])]
         claims += [Claim("also_color", c) for c in referent["colors"]]
-    return [c for c in claims if c.holds(referent, distractor)]
+    return claims
+
+
+def candidate_claims(referent: dict, distractor: dict, visual: bool, rejected: Counter | None = None) -> list[Claim]:
+    """The proposed claims the views show true of the referent; rejected counts, by kind, those the
+    views leave undecided (those they show false are simply false)."""
+    kept = []
+    for claim in proposed_claims(referent, distractor, visual):
+        verdict = claim.verdict(referent, distractor)
+        if verdict:
+            kept.append(claim)
+        elif verdict is None and rejected is not None:
+            rejected[f"{claim.kind}: not shown true of the referent"] += 1
+    return kept
 
 
 def describe(referent: dict, distractor: dict, visual: bool, rng: np.random.Generator,
-             count: int = 3) -> list[Expression]:
-    """Up to count different expressions for the referent against the distractor."""
-    claims = candidate_claims(referent, distractor, visual)
-    telling = [c for c in claims if not c.holds(distractor, referent)]
+             count: int = 3, rejected: Counter | None = None) -> list[Expression]:
+    """Up to count different expressions for the referent against the distractor; rejected counts, by
+    kind, the claims the views could not show true of the referent or false of the distractor."""
+    claims = candidate_claims(referent, distractor, visual, rejected)
+    telling = [c for c in claims if c.fails(distractor, referent)]
+    if rejected is not None:
+        for claim in claims:
+            if claim not in telling and claim.verdict(distractor, referent) is None:
+                rejected[f"{claim.kind}: not shown false of the distractor"] += 1
     if not telling:
         return []
     boosted = {c for c in telling if view_dependent(c, referent, distractor)}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import time
 import zlib
+from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -17,9 +18,10 @@ from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.dataset.snare_format import Record, save_records, view_key
 from snare_ros.sim.objects import FAMILIES, ObjectModel, build_object, object_id
 
-from .expressions import Expression, describe
-from .render import ViewCamera, ViewRenderer, visible_views
+from .expressions import TRACE_SHARE, Expression, describe
+from .render import ViewCamera, ViewRenderer
 from .report import summarise, write_gallery
+from .visibility import Look, ViewMeasure, look
 
 FOLDS = ("train", "val", "test")
 FOLD_OF_FAMILY = {"drinkware": "val", "storage": "test", "tools": "test"}
@@ -28,6 +30,9 @@ CROSS_CATEGORY_RATE = 0.04
 EXPRESSIONS_PER_TYPE = 3
 DISTRACTOR_TRIES = 4
 PROGRESS_FILE = "rendered.jsonl"
+# Version 2: claims checked against what the rendered views show; features, checkpoints and renders
+# of another version are refused.
+DATASET_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -87,8 +92,10 @@ def adopt_renders(out_dir: Path, source: Path, planned: list[PlannedObject], set
     """Hard-link the views of objects another dataset (same seed and image size) already rendered:
     a smaller preset's objects are a subset of a larger one's, with the same cameras."""
     theirs = json.loads((source / "manifest.json").read_text())
-    if (theirs["seed"], theirs["image_size"]) != (settings["seed"], settings["image_size"]):
-        raise ValueError(f"{source} was made with seed/image size {theirs['seed']}/{theirs['image_size']}")
+    keys = ("version", "seed", "image_size")
+    made, wanted = ([str(d.get(k)) for k in keys] for d in (theirs, settings))
+    if made != wanted:
+        raise ValueError(f"{source} was made with version/seed/image size {'/'.join(made)}, not {'/'.join(wanted)}")
     mine, available = read_progress(out_dir), read_progress(source)
     (out_dir / "views").mkdir(parents=True, exist_ok=True)
     with (out_dir / PROGRESS_FILE).open("a") as log:
@@ -102,7 +109,7 @@ def adopt_renders(out_dir: Path, source: Path, planned: list[PlannedObject], set
 
 
 def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
-    """Render the views of every planned object not rendered yet; returns id -> {camera, part_pixels}."""
+    """Render the views of every planned object not rendered yet; returns id -> {camera, measures}."""
     views_dir = out_dir / "views"
     views_dir.mkdir(parents=True, exist_ok=True)
     progress = out_dir / PROGRESS_FILE
@@ -115,22 +122,30 @@ def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, see
             views = renderer.render(model, camera)
             for i, crop in enumerate(views.crops):
                 cv2.imwrite(str(views_dir / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
-            entry = {"object_id": obj.object_id, "camera": asdict(camera), "part_pixels": views.part_pixels.tolist()}
+            entry = {"object_id": obj.object_id, "camera": asdict(camera),
+                     "measures": [m.to_json() for m in views.measures]}
             log.write(json.dumps(entry) + "\n")
             log.flush()
             done[obj.object_id] = entry
     return done
 
 
-def object_facts(model: ObjectModel, visible: dict[str, list[int]], countable: dict[str, list[int]]) -> dict:
-    """What expressions are checked against: the attributes plus which views show each part."""
-    return {**model.attributes, "category": model.category, "visible": visible, "countable": countable}
+def object_facts(model: ObjectModel, seen: Look) -> dict:
+    """What expressions are checked against: the recipe's attributes with the colours as the views
+    show them, plus what the views show of each part (visibility.Look)."""
+    shares = seen.color_share
+    return {**model.attributes, "category": model.category, "color": max(shares, key=shares.get),
+            "colors": sorted(c for c, share in shares.items() if share >= TRACE_SHARE),
+            "role_colors": {role: sorted({p.color for p in model.parts if p.role == role})
+                            for role in model.attributes["parts"]},
+            "visible": seen.shown, **seen.to_json()}
 
 
 def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed: int,
-                      train_per_type: int = EXPRESSIONS_PER_TYPE) -> dict[str, list[tuple[Record, Expression]]]:
+                      train_per_type: int = EXPRESSIONS_PER_TYPE, rejected: Counter | None = None,
+                      ) -> dict[str, list[tuple[Record, Expression]]]:
     """Three visual and three blindfolded expressions per object (train_per_type each for train objects)
-    against distractors of its fold."""
+    against distractors of its fold; rejected counts the claims the views could not back, by rule."""
     by_fold: dict[str, list[tuple[Record, Expression]]] = {f: [] for f in FOLDS}
     category_members: dict[str, list[str]] = {}
     for o in planned:
@@ -149,7 +164,7 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
                 distractor = pool[int(rng.integers(len(pool)))]
                 known = {e.text for _, e in found}
                 for expression in describe(facts[obj.object_id], facts[distractor], visual, rng,
-                                           wanted - len(found)):
+                                           wanted - len(found), rejected):
                     if expression.text not in known:
                         found.append((distractor, expression))
                 if len(found) >= wanted:
@@ -161,6 +176,23 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
     return by_fold
 
 
+def object_entry(obj: PlannedObject, model: ObjectModel, seen: Look, facts: dict, camera: dict) -> dict:
+    """objects.json's entry: the attributes with the colours the views show, and what they show."""
+    attributes = {**model.attributes, "color": facts["color"], "colors": facts["colors"]}
+    return {"category": obj.category, "fold": obj.fold, "seed": obj.seed, "attributes": attributes,
+            "camera": camera, **seen.to_json(), "visible": seen.shown}
+
+
+def save_claims(path: Path, pairs: list[tuple[Record, Expression]], facts: dict[str, dict]) -> None:
+    """The claims of each record's expression, aligned with the fold file; telling marks the claims
+    the views show false of the distractor."""
+    rows = []
+    for record, expression in pairs:
+        referent, distractor = facts[record.objects[record.ans]], facts[record.objects[1 - record.ans]]
+        rows.append([c.to_json(c.fails(distractor, referent)) for c in expression.claims])
+    path.write_text(json.dumps(rows))
+
+
 def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int = DEFAULT_CROP_SIZE,
              gallery: bool = True, grow_from: str | Path | None = None) -> dict:
     """Build the dataset under out_dir (resuming a partial one, reusing grow_from's renders) and
@@ -168,7 +200,7 @@ def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.time()
-    settings = {"preset": asdict(preset), "seed": seed, "image_size": image_size}
+    settings = {"version": DATASET_VERSION, "preset": asdict(preset), "seed": seed, "image_size": image_size}
     manifest = out / "manifest.json"
     if manifest.exists() and json.loads(manifest.read_text()) != settings:
         raise ValueError(f"{out} holds a dataset made with {manifest.read_text()}, not {settings}")
@@ -178,17 +210,18 @@ def generate(out_dir: str | Path, preset: Preset, seed: int = 0, image_size: int
         adopt_renders(out, Path(grow_from), planned, settings)
     rendered = render_all(out, planned, image_size, seed)
     models = {o.object_id: build_object(o.category, o.seed) for o in planned}
-    visibility = {i: visible_views(m, np.asarray(rendered[i]["part_pixels"])) for i, m in models.items()}
-    facts = {i: object_facts(m, *visibility[i]) for i, m in models.items()}
-    by_fold = write_expressions(planned, facts, seed, preset.train_expressions_per_type)
+    looks = {i: look(m, [ViewMeasure.from_json(v) for v in rendered[i]["measures"]]) for i, m in models.items()}
+    facts = {i: object_facts(m, looks[i]) for i, m in models.items()}
+    rejected: Counter[str] = Counter()
+    by_fold = write_expressions(planned, facts, seed, preset.train_expressions_per_type, rejected)
     for fold, pairs in by_fold.items():
         save_records(out / f"{fold}.json", [r for r, _ in pairs])
-    objects = {o.object_id: {"category": o.category, "fold": o.fold, "seed": o.seed,
-                             "attributes": models[o.object_id].attributes, "visible": visibility[o.object_id][0],
-                             "countable": visibility[o.object_id][1], "camera": rendered[o.object_id]["camera"]}
-               for o in planned}
+        save_claims(out / f"{fold}_claims.json", pairs, facts)
+    objects = {o.object_id: object_entry(o, models[o.object_id], looks[o.object_id], facts[o.object_id],
+                                         rendered[o.object_id]["camera"]) for o in planned}
     (out / "objects.json").write_text(json.dumps(objects, indent=1))
     summary = summarise(planned, by_fold, facts)
+    summary["claims_rejected"] = dict(sorted(rejected.items()))
     if gallery:
         write_gallery(out, planned, by_fold)
     summary["seconds"] = round(time.time() - start, 1)

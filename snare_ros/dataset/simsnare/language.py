@@ -58,10 +58,35 @@ SHAPE_PHRASES: dict[str, str] = {
     "small head": "with a small head", "wide blade": "with a wide blade", "narrow blade": "with a narrow blade",
     "thick handle": "with a thick handle",
 }
-# (dimension, direction) -> comparative words
+# (dimension, direction) -> comparative words. The views are scaled to fill the crop, as SNARE's
+# renders are, so comparisons are of proportions: "taller" is taller for its width.
 COMPARATIVES: dict[tuple[str, int], tuple[str, ...]] = {
-    ("height", 1): ("taller", "higher"), ("height", -1): ("shorter", "lower"),
-    ("width", 1): ("wider", "bigger", "larger"), ("width", -1): ("narrower", "smaller", "thinner"),
+    ("height", 1): ("taller", "slimmer"), ("height", -1): ("shorter", "squatter", "lower"),
+    ("width", 1): ("wider", "broader"), ("width", -1): ("narrower", "thinner"),
+}
+# Shape words the views measure: (quantity, sign); the quantity is the silhouette's height/width
+# ratio ("proportion") or a part role's share of its object's pixels; sign -1 means less of it.
+SHAPE_MEASURES: dict[str, tuple[str, int]] = {
+    "tall": ("proportion", 1), "narrow": ("proportion", 1), "short": ("proportion", -1),
+    "squat": ("proportion", -1), "low": ("proportion", -1), "flat": ("proportion", -1),
+    "shallow": ("proportion", -1), "deep": ("proportion", 1),
+    "thick legs": ("leg", 1), "thin legs": ("leg", -1), "wide blade": ("blade", 1), "narrow blade": ("blade", -1),
+    "big head": ("head", 1), "small head": ("head", -1), "tall back": ("back", 1), "low back": ("back", -1),
+    "tall stand": ("stand", 1), "short stand": ("stand", -1), "thick handle": ("handle", 1),
+}
+# Words the views show to contradict a shape word (the recipe gives an object one word of each pair).
+OPPOSITE_PAIRS = (
+    ("tall", "short"), ("tall", "squat"), ("tall", "low"), ("shallow", "deep"), ("thick legs", "thin legs"),
+    ("wide blade", "narrow blade"), ("big head", "small head"), ("tall back", "low back"),
+    ("tall stand", "short stand"), ("square base", "round base"), ("round", "square"), ("round", "boxy"),
+    ("round", "rectangular"), ("circular", "square"), ("circular", "rectangular"), ("cylindrical", "tapered"),
+    ("cylindrical", "flared"), ("tapered", "flared"), ("narrow at the top", "wide at the top"),
+    ("cone shaped shade", "cylindrical shade"), ("cone shaped shade", "dome shade"),
+    ("cylindrical shade", "dome shade"), ("long", "square"), ("thin", "thick"),
+)
+SHAPE_OPPOSITES: dict[str, frozenset[str]] = {
+    word: frozenset(b if a == word else a for a, b in OPPOSITE_PAIRS if word in (a, b))
+    for pair in OPPOSITE_PAIRS for word in pair
 }
 PART_COMPARATIVES: dict[int, tuple[str, ...]] = {1: ("bigger", "larger", "longer"), -1: ("smaller", "shorter")}
 
@@ -69,4 +94,5 @@ COLOR_WORDS = frozenset(w for words in COLOR_SYNONYMS.values() for w in words)
 SHAPE_WORDS = frozenset(
     "round circular square boxy rectangular cylindrical straight tapered flared bulging tall short squat long "
     "low narrow wide flat thin thick shallow deep curved arched bent cone dome shaped taller higher shorter "
-    "lower wider bigger larger narrower smaller thinner longer skinny rectangle cylinder".split())
+    "lower wider bigger larger narrower smaller thinner longer skinny rectangle cylinder slimmer squatter "
+    "broader".split())

@@ -21,12 +21,12 @@ from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.objects import ObjectModel, spawn_object
 from snare_ros.sim.world import TABLE_RGBA
 
+from .visibility import ViewMeasure, measure_view
+
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
 # Renders stand on the robot world's table colour, so the rim that square_crop's mask dilation keeps
 # around the object is the same colour in training crops as in robot crops.
 TABLE_HALF_EXTENTS = (0.5, 0.5, 0.01)
-MIN_PART_PIXELS = 12
-MIN_SHARE_OF_BEST_VIEW = 0.3
 
 
 @dataclass(frozen=True)
@@ -43,11 +43,16 @@ class ViewCamera:
 
 @dataclass(frozen=True)
 class ObjectViews:
-    """crops[i] is view i (camera at azimuth i*45 degrees, 0 = front); part_pixels[i, k] counts the
-    pixels of part k seen in view i."""
+    """crops[i] is view i (camera at azimuth i*45 degrees, 0 = front); measures[i] is what view i
+    shows of each part (pixels, what it touches, the silhouette's box)."""
 
     crops: list[np.ndarray]
-    part_pixels: np.ndarray
+    measures: list[ViewMeasure]
+
+    @property
+    def part_pixels(self) -> np.ndarray:
+        """(views, parts) pixel counts."""
+        return np.stack([m.part_pixels for m in self.measures])
 
 
 class ViewRenderer:
@@ -95,7 +100,7 @@ class ViewRenderer:
         view = p.computeViewMatrix(eye, target, [0, 0, 1])
         width, height, fov = self.frame(radius, camera.distance)
         projection = p.computeProjectionMatrixFOV(fov, width / height, 0.05, 2.0)
-        crops, pixels = [], np.zeros((NUM_VIEWS, len(model.parts)), np.int64)
+        crops, measures = [], []
         for i in range(NUM_VIEWS):
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
             # azimuth i*45 in the object's frame.
@@ -111,23 +116,6 @@ class ViewRenderer:
             if on[0].any() or on[-1].any() or on[:, 0].any() or on[:, -1].any():
                 raise RuntimeError(f"{model.object_id} view {i} runs off the rendered window")
             crops.append(square_crop(rgb, on, self.image_size))
-            pixels[i] = np.bincount(seg[on] >> 24, minlength=len(model.parts))[:len(model.parts)]
-        return ObjectViews(crops, pixels)
+            measures.append(measure_view(np.where(on, seg >> 24, -1), len(model.parts)))
+        return ObjectViews(crops, measures)
 
-
-def visible_views(model: ObjectModel, part_pixels: np.ndarray) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
-    """Per counted role: the views that show some of its parts, and the views that show all of them.
-
-    A part counts as shown in a view when it has at least MIN_PART_PIXELS pixels there and at least
-    MIN_SHARE_OF_BEST_VIEW of the pixels it has in its best view: a sliver of a handle peeking out
-    from behind a mug is not a handle one can see.
-    """
-    pixels = np.asarray(part_pixels)
-    seen = (pixels >= MIN_PART_PIXELS) & (pixels >= MIN_SHARE_OF_BEST_VIEW * pixels.max(axis=0, keepdims=True))
-    some: dict[str, list[int]] = {}
-    every: dict[str, list[int]] = {}
-    for role in model.attributes["parts"]:
-        columns = [k for k, part in enumerate(model.parts) if part.role == role]
-        some[role] = [int(v) for v in np.nonzero(seen[:, columns].any(axis=1))[0]]
-        every[role] = [int(v) for v in np.nonzero(seen[:, columns].all(axis=1))[0]]
-    return some, every
