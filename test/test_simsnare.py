@@ -12,9 +12,11 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.simsnare.expressions import Claim, candidate_claims, describe, discriminative
 from snare_ros.dataset.simsnare.generate import (
+    DATASET_VERSION,
     FOLDS,
     PRESETS,
     Preset,
+    dataset_version,
     generate,
     object_facts,
     plan_objects,
@@ -224,3 +226,14 @@ def test_view_captions_state_only_what_their_view_shows(dataset):
                     hidden_somewhere += 1
                     assert all(f"part:{role}" not in facts for _, facts in captions)
     assert hidden_somewhere
+
+
+def test_data_of_another_dataset_version_is_refused(dataset, tmp_path):
+    out, _ = dataset
+    assert dataset_version([out / "train.json", out / "objects.json"]) == DATASET_VERSION
+    (tmp_path / "manifest.json").write_text(json.dumps({"preset": {}, "seed": 3, "image_size": 96}))
+    with pytest.raises(ValueError, match="version"):
+        dataset_version([out / "train.json", tmp_path / "train.json"])
+    with pytest.raises(ValueError, match="version"):
+        generate(tmp_path, TINY, seed=3, image_size=96)
+    assert dataset_version([tmp_path / "elsewhere" / "train.json"]) is None

@@ -1,7 +1,7 @@
 """Features of every view and expression of a dataset, written in the real SNARE files' format, cached.
 
-The cache is valid while the encoder's weights and the fold files are unchanged (a fingerprint of both
-is kept beside the features).
+The cache is valid while the encoder's weights, the fold files and the dataset version are unchanged (a
+fingerprint of them is kept beside the features).
 """
 
 from __future__ import annotations
@@ -33,11 +33,13 @@ def encoder_fingerprint(encoder: MiniLMCNNEncoder) -> str:
 
 
 def extract_features(encoder: MiniLMCNNEncoder, folds: dict[str, Path], views_dir: Path, out_dir: Path,
-                     cache_dir: Path | None = None, progress: bool = True) -> FeatureData:
+                     cache_dir: Path | None = None, progress: bool = True,
+                     dataset_version: int | None = None) -> FeatureData:
     """Write <out_dir>/{image,text}_features.json.gz for all objects and annotations of the folds."""
     out_dir = Path(out_dir)
     data = FeatureData(folds=dict(folds), image_features=out_dir / IMAGE_FILE, text_features=out_dir / TEXT_FILE)
-    stamp = {"encoder": encoder_fingerprint(encoder), "folds": file_fingerprint(list(folds.values()))}
+    stamp = {"encoder": encoder_fingerprint(encoder), "folds": file_fingerprint(list(folds.values())),
+             "dataset_version": dataset_version}
     stamp_file = out_dir / "fingerprint.json"
     if stamp_file.is_file() and json.loads(stamp_file.read_text()) == stamp \
             and data.image_features.is_file() and data.text_features.is_file():

@@ -26,6 +26,8 @@ import torch
 import yaml
 from tqdm import tqdm
 
+from snare_ros.dataset.simsnare.generate import dataset_version
+
 from ..checkpoint import load_module_weights, read_checkpoint, save_checkpoint
 from ..encoders import MiniLMCNNEncoder
 from .contrastive import ContrastiveConfig, load_view_images, train_encoder
@@ -76,6 +78,7 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     if spec["kind"] != MiniLMCNNEncoder.kind:
         return spec, FeatureData.from_config(data_config), None
     folds = {name: Path(p) for name, p in data_config["folds"].items()}
+    version = dataset_version([*folds.values(), Path(data_config["objects"])])
     encoder_file = out_dir / "encoder.pt"
     cache_dir = Path(data_config.get("cache_dir", "data/cache"))
     if "encoder" in stages or not encoder_file.is_file():
@@ -85,13 +88,17 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
         images = load_view_images(data_config["views"], ids, contrastive.resolution, cache_dir)
         encoder = train_encoder([objects[o] for o in ids], images, contrastive,
                                 seed=int(config.get("encoder_seed", 0)), progress=progress)
-        save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}}, {"encoder": encoder})
+        save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}, "dataset_version": version},
+                        {"encoder": encoder})
     # Always the weights as stored (float16), so features match those of any later run and of the checkpoint.
     meta, tensors = read_checkpoint(encoder_file)
+    if meta.get("dataset_version") != version:
+        raise ValueError(f"{encoder_file} was pre-trained on SimSNARE version {meta.get('dataset_version')}, the data "
+                         f"is version {version}: run the encoder stage again")
     encoder = MiniLMCNNEncoder(int(meta["encoder"]["resolution"]))
     load_module_weights(encoder_file, encoder, "encoder", tensors)
     data = extract_features(encoder, folds, Path(data_config["views"]), Path(data_config["features_dir"]),
-                            cache_dir, progress)
+                            cache_dir, progress, version)
     return encoder.spec(), data, encoder
 
 
@@ -168,6 +175,7 @@ def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniL
     if encoder is not None:
         modules["encoder"] = encoder
     meta = {"encoder": encoder_spec, "heads": heads_meta, "dataset": config.get("name", ""),
+            "dataset_version": dataset_version([*config["data"]["folds"].values()]),
             "data_fingerprint": fingerprint, "reproduce": command}
     save_checkpoint(path, meta, modules)
 

@@ -57,6 +57,18 @@ class PlannedObject:
     fold: str
 
 
+def dataset_version(paths: list[Path]) -> int | None:
+    """The SimSNARE version of the datasets holding these files (their folder's manifest.json), None
+    for files of no SimSNARE dataset (the real SNARE release); ValueError for another version than
+    this code writes, or a mix, so that old renders, features and checkpoints are refused, not mixed."""
+    manifests = {Path(p).parent / "manifest.json" for p in paths}
+    versions = {json.loads(m.read_text()).get("version", 1) for m in manifests if m.is_file()}
+    if len(versions) > 1 or versions - {DATASET_VERSION}:
+        raise ValueError(f"{', '.join(map(str, sorted(manifests)))}: SimSNARE version {sorted(versions)}; this "
+                         f"code reads version {DATASET_VERSION}: regenerate it (python -m snare_ros.dataset.simsnare)")
+    return versions.pop() if versions else None
+
+
 def fold_of(category: str) -> str:
     family = next(f for f, members in FAMILIES.items() if category in members)
     return FOLD_OF_FAMILY.get(family, "train")
