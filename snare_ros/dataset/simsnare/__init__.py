@@ -9,9 +9,20 @@ Build it with `python -m snare_ros.dataset.simsnare [--preset tiny|medium|defaul
 - views/<object id>-<k>.png: RGB crops (square_crop style, image_size square, 224 by default) for
   k = 6..13 = view 0..7 (snare_format.view_key); view i has the camera at azimuth i*45 degrees around
   the object, view 0 at its canonical front (+x), elevation 30-55 degrees, 0.4-0.55 m away.
-- objects.json: id -> {category, fold, seed, attributes, visible, countable, camera}; visible and
-  countable map each part role to the views showing some / all of its parts.
-  snare_ros.sim.objects.catalogue.load_object rebuilds the ObjectModel for spawning it in the robot's scene.
-- manifest.json (preset, seed, image size), rendered.jsonl (resume log), summary.json (fold table,
-  word shares, seconds, bytes), gallery.png (objects by views with their expressions).
+- {fold}_claims.json: aligned with {fold}.json, the claims of each record's expression ({"kind", "value",
+  "role", "number", "direction", "telling"}; expressions.Claim), telling marking those the views show
+  false of the other object.
+- objects.json: id -> {category, fold, seed, attributes, camera} and what the views show
+  (visibility.Look): shown (= visible) and countable map each part role to the views in which some / all
+  of its parts can be made out; seen_count, part_share, color_share, proportion. The attributes' color and
+  colors are the colours the views show. snare_ros.sim.objects.catalogue.load_object rebuilds the
+  ObjectModel for spawning it in the robot's scene.
+- manifest.json (version, preset, seed, image size; data of another version is refused),
+  rendered.jsonl (resume log with each view's measurements), summary.json (fold table, word shares,
+  claims each visibility rule rejected, seconds, bytes), gallery.png (objects by views with their
+  expressions).
+
+Every claim of an expression is checked against the rendered views (visibility.py, expressions.py):
+the views are scaled to fill the crop, as SNARE's renders are, so comparatives are about proportions
+(taller for its width), never absolute size.
 """

@@ -1,12 +1,14 @@
-"""Referring expressions built from claims that are checked against both objects' attributes.
+"""Referring expressions built from claims that are checked against what the views show of both objects.
 
 An expression is a few claims about the referent (its colour, a part, a count, a shape word, a
-comparison with the other object) put into words. Every claim is true of the referent, and at least
-one is false of the distractor, so the expression is discriminative by construction; a claim about
-a part is made only if some view shows that part (all of them, for a count).
+comparison with the other object) put into words. Each claim's verdict on an object is true, false
+or undecided, from what its rendered views show (visibility.Look: parts that can be made out,
+colour shares, proportions) and, for comparisons, by a margin a person can see. Every claim is true of
+the referent and at least one is false of the distractor, so the expression is discriminative by
+construction.
 
-facts: an object's attributes plus "category", "visible" (role -> views showing some of its parts)
-and "countable" (role -> views showing all of them).
+facts (generate.object_facts): an object's attributes, with the colours the views show, plus
+"category", "role_colors" and the Look's fields ("visible" = the views showing each part role).
 """
 
 from __future__ import annotations
