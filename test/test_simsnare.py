@@ -215,17 +215,21 @@ def test_a_larger_preset_grows_from_a_smaller_ones_renders(dataset, tmp_path):
 def test_view_captions_state_only_what_their_view_shows(dataset):
     out, _ = dataset
     rng = np.random.default_rng(0)
-    hidden_somewhere = 0
+    hidden_somewhere, lacking = 0, Counter()
     for entry in objects_index(out).values():
-        for view, captions in enumerate(object_captions(entry, rng, per_view=3)):
+        absent = tuple(r for r in ("lid", "handle", "leg", "drawer") if r not in entry["attributes"]["parts"])
+        for view, captions in enumerate(object_captions(entry, rng, per_view=3, absent=absent)):
             assert captions
-            for _, facts in captions:
+            for text, facts in captions:
                 assert facts <= view_facts(entry, view) and f"noun:{entry['category']}" in facts
+                said = {f.split(":")[1] for f in facts if f.startswith("lacks:")}
+                assert said <= set(absent) and (" without " in text or " no " in text) == bool(said)
+                lacking.update(said)
             for role, views in entry["visible"].items():
                 if view not in views:
                     hidden_somewhere += 1
                     assert all(f"part:{role}" not in facts for _, facts in captions)
-    assert hidden_somewhere
+    assert hidden_somewhere and lacking
 
 
 def test_data_of_another_dataset_version_is_refused(dataset, tmp_path):

@@ -80,8 +80,12 @@ class CaptionSet:
     @classmethod
     def build(cls, objects: list[dict], per_view: int, rng: np.random.Generator) -> CaptionSet:
         images = [view_facts(obj, v) for obj in objects for v in range(NUM_VIEWS)]
+        roles: dict[str, set[str]] = {}
+        for obj in objects:
+            roles.setdefault(obj["category"], set()).update(obj["attributes"]["parts"])
+        absent = [tuple(sorted(roles[obj["category"]] - set(obj["attributes"]["parts"]))) for obj in objects]
         captions = [(o * NUM_VIEWS + v, text, facts) for o, obj in enumerate(objects)
-                    for v, view in enumerate(object_captions(obj, rng, per_view)) for text, facts in view]
+                    for v, view in enumerate(object_captions(obj, rng, per_view, absent[o])) for text, facts in view]
         vocabulary = {fact: i for i, fact in enumerate(sorted(set().union(*images)))}
 
         def multi_hot(sets: list[frozenset[str]]) -> torch.Tensor:

@@ -5,7 +5,7 @@ that it plays CLIP's part: aligned with language about what is in an image, but 
 SimSNARE task (two objects, comparisons, negation). A caption only names parts its view shows and
 sometimes says where the camera is, so the features it teaches are view-dependent, as CLIP's are.
 
-A caption comes with its facts ("noun:mug", "part:handle", "view:2", ...); a caption is true of an
+A caption comes with its facts ("noun:mug", "part:handle", "lacks:lid", "view:2", ...); a caption is true of an
 image when its facts are a subset of the image's (view_facts), which is how pre-training tells true
 pairs from false ones within a batch.
 """
@@ -24,6 +24,9 @@ VIEW_PHRASES = ("from the front", "from the front left", "from the left", "from 
                 "from the back right", "from the right", "from the front right")
 PREFIXES = ("", "", "a photo of", "a picture of", "a render of", "an image of")
 COLOR_RATE, SHAPE_RATE, PART_RATE, PART_COLOR_RATE, COUNT_RATE, VIEW_RATE = 0.8, 0.35, 0.5, 0.4, 0.5, 0.3
+# Captions that say which part an object lacks ("a mug without a lid"), as alt-text sometimes does: the
+# encoder learns what "without" does to a phrase from language about images, not from the task.
+LACKS_RATE = 0.25
 
 
 def view_facts(obj: dict, view: int) -> frozenset[str]:
@@ -31,6 +34,7 @@ def view_facts(obj: dict, view: int) -> frozenset[str]:
     attributes = obj["attributes"]
     facts = {f"noun:{obj['category']}", f"color:{attributes['color']}", f"view:{view}"}
     facts |= {f"shape:{word}" for word in attributes["shape"]}
+    facts |= {f"lacks:{role}" for role in PARTS if role not in attributes["parts"]}
     for role, count in attributes["parts"].items():
         if view not in obj["visible"].get(role, ()):
             continue
@@ -52,8 +56,14 @@ def part_phrase(role: str, count: int, color: str | None, counted: bool, rng: np
     return f"{article(color_word or word)} {color_word}{word}"
 
 
-def caption(obj: dict, view: int, rng: np.random.Generator) -> tuple[str, frozenset[str]]:
-    """One caption of this view and the facts it states (always a subset of view_facts)."""
+def lacks_phrase(role: str, rng: np.random.Generator) -> str:
+    word = pick(PARTS[role][0], rng)
+    return pick((f"without {article(word)} {word}", f"with no {word}"), rng)
+
+
+def caption(obj: dict, view: int, rng: np.random.Generator, absent: tuple[str, ...] = ()) -> tuple[str, frozenset[str]]:
+    """One caption of this view and the facts it states (always a subset of view_facts); absent are
+    parts that other objects of its category have and it lacks, which the caption may say it lacks."""
     attributes = obj["attributes"]
     facts = {f"noun:{obj['category']}"}
     words: list[str] = []
@@ -84,19 +94,24 @@ def caption(obj: dict, view: int, rng: np.random.Generator) -> tuple[str, frozen
     text = " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
     if withs:
         text += " with " + " and ".join(withs)
+    if absent and rng.random() < LACKS_RATE:
+        role = pick(absent, rng)
+        text += f"{' and' if withs else ''} {lacks_phrase(role, rng)}"
+        facts.add(f"lacks:{role}")
     if rng.random() < VIEW_RATE:
         text += f", seen {VIEW_PHRASES[view]}"
         facts.add(f"view:{view}")
     return text, frozenset(facts)
 
 
-def object_captions(obj: dict, rng: np.random.Generator, per_view: int) -> list[list[tuple[str, frozenset[str]]]]:
+def object_captions(obj: dict, rng: np.random.Generator, per_view: int,
+                    absent: tuple[str, ...] = ()) -> list[list[tuple[str, frozenset[str]]]]:
     """[view][k] -> (caption, facts): per_view different captions of each of the 8 views where possible."""
     out = []
     for view in range(NUM_VIEWS):
         captions: dict[str, frozenset[str]] = {}
         for _ in range(per_view * 4):
-            text, facts = caption(obj, view, rng)
+            text, facts = caption(obj, view, rng, absent)
             captions.setdefault(text, facts)
             if len(captions) == per_view:
                 break
