@@ -38,6 +38,8 @@ from .visibility import MIN_VIEWS_SHOWN
 # Margins a person can see in the views: proportions (silhouette height/width) and a part's share
 # of its object's pixels.
 PROPORTION_RATIO = 1.25
+# Objects lying flat (a hammer, a spatula) have no height one would compare: "the taller hammer".
+MIN_STANDING_RATIO = 0.35
 PART_SHARE_RATIO = 1.5
 # Colour shares of an object's pixels: a main colour covers at least MAIN_SHARE of them; a colour
 # under TRACE_SHARE is not there to the eye; an accent covers at least ACCENT_SHARE.
@@ -88,6 +90,8 @@ class Claim:
         if self.kind == "shape":
             return shape_verdict(obj, other, self.value)
         if self.kind == "bigger":
+            if min(o["height"] / o["width"] for o in (obj, other)) < MIN_STANDING_RATIO:
+                return None
             sign = self.direction if self.value == "height" else -self.direction
             return compare(obj["proportion"], other["proportion"], sign, PROPORTION_RATIO)
         if self.kind == "part_bigger":
