@@ -63,6 +63,10 @@ def format_summary(summary: dict) -> str:
     for name, row in summary["types"].items():
         lines.append(f"{name:<8}{row['color_word_share']:>14.1%}{row['shape_word_share']:>13.1%}"
                      f"{row['mean_words']:>12.2f}{row['part_hidden_in_some_view_share']:>23.1%}")
+    rejected = summary.get("claims_rejected", {})
+    if rejected:
+        lines.append(f"\n{'claims the views could not back':<58}{'count':>8}")
+        lines += [f"{rule:<58}{count:>8}" for rule, count in sorted(rejected.items(), key=lambda kv: -kv[1])]
     return "\n".join(lines)
 
 
