@@ -122,10 +122,10 @@ def test_real_snare_layout_trains_evaluates_and_writes_leaderboard(tmp_path):
     assert set(first) == {"annotation", "objects", "pred_ans", "num_steps"} and first["num_steps"] == 2
     assert first["pred_ans"] in (0, 1) and len(first["objects"]) == 2
     meta, _ = read_checkpoint(tmp_path / "out" / "checkpoint.pt")
-    assert meta["encoder"]["kind"] == "clip" and meta["heads"]["match"]["row"] == "MATCH one"
+    assert meta["encoder"]["kind"] == "clip" and meta["heads"]["match"]["row"] == "MATCH two"
     evaluated = evaluate_checkpoint(tmp_path / "out" / "checkpoint.pt", data, seed=0,
                                     leaderboard=tmp_path / "board")
-    trained = results["MATCH one"]["0"]["val"]["all"]
+    trained = results["MATCH two"]["0"]["val"]["all"]
     assert abs(evaluated["match"]["val"]["all"] - trained) < 2.0  # float16 storage moves few decisions
     assert (tmp_path / "board" / "lagor_test_results.json").is_file()
 

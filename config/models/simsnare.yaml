@@ -42,4 +42,4 @@ comparisons:
   - {better: MATCH all, worse: MATCH one, fold: test}
 ship:
   seed: 0
-  heads: {zero-shot: zero-shot two, match: MATCH one, lagor: LaGOR two}
+  heads: {zero-shot: zero-shot two, match: MATCH two, lagor: LaGOR two}

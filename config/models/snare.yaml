@@ -29,4 +29,4 @@ comparisons:
   - {better: MATCH all mean, worse: MATCH all, fold: val}
 ship:
   seed: 0
-  heads: {zero-shot: zero-shot all, match: MATCH one, lagor: LaGOR two}
+  heads: {zero-shot: zero-shot all, match: MATCH two, lagor: LaGOR two}
