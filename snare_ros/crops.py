@@ -1,7 +1,9 @@
 """Object crops in one style for training renders and robot views, so the model sees alike images.
 
-As in the paper's robot experiment, the mask is dilated slightly, the background is replaced by a
-neutral grey, and the object is centred in a square with a margin, then resized.
+As in the paper's robot experiment, the background is replaced by a neutral grey and the object is
+centred in a square with a margin, then resized. The mask is not dilated: pybullet's masks of the
+renders are exact and the segmenter's nearly so (IoU 0.99), so dilating only adds a rim of the
+table's colour around every object (benchmarks/view_gap.py measures it).
 """
 
 from __future__ import annotations
@@ -12,17 +14,24 @@ import numpy as np
 BACKGROUND_RGB = (128, 128, 128)
 DEFAULT_CROP_SIZE = 224
 MARGIN = 0.1
+DILATE_PX = 0
+
+
+def kept_pixels(mask: np.ndarray, dilate_px: int = DILATE_PX) -> np.ndarray:
+    """The pixels square_crop shows: the mask, dilated by dilate_px."""
+    on = mask.astype(bool)
+    if dilate_px <= 0:
+        return on
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * dilate_px + 1, 2 * dilate_px + 1))
+    return cv2.dilate(on.astype(np.uint8), kernel).astype(bool)
 
 
 def square_crop(rgb: np.ndarray, mask: np.ndarray, size: int = DEFAULT_CROP_SIZE,
-                dilate_px: int = 2) -> np.ndarray:
+                dilate_px: int = DILATE_PX) -> np.ndarray:
     """Masked square crop (size x size x 3, uint8) of the object under mask; grey where not object."""
     if rgb.shape[:2] != mask.shape[:2]:
         raise ValueError(f"image {rgb.shape[:2]} and mask {mask.shape[:2]} differ in size")
-    on = mask.astype(bool)
-    if dilate_px > 0:
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * dilate_px + 1, 2 * dilate_px + 1))
-        on = cv2.dilate(on.astype(np.uint8), kernel).astype(bool)
+    on = kept_pixels(mask, dilate_px)
     out = np.empty((size, size, 3), np.uint8)
     out[:] = BACKGROUND_RGB
     if not on.any():

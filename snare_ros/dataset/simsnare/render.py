@@ -2,9 +2,11 @@
 
 The camera stays put in a pybullet DIRECT client of its own and the object turns under it on a
 table top like the robot's, so the lighting relative to the camera (TinyRenderer's default, as in
-the robot's camera) is the same in every view and does not give the view away. Only a window
-around the object is rendered, at the robot camera's pixel focal length, so each crop has the
-resolution a robot crop would have.
+the robot's camera) is the same in every view and does not give the view away. As on the robot,
+the camera looks down from 35 to 82 degrees and aims beside the object, so the object stands off
+the camera's axis and its vertical edges lean. Only a window of the robot camera's image around
+where the object projects is rendered (an off-centre frustum at the robot camera's focal length),
+so each crop has the resolution a robot crop would have, and the pixels a full frame would have.
 """
 
 from __future__ import annotations
@@ -24,21 +26,48 @@ from snare_ros.sim.world import TABLE_RGBA
 from .visibility import ViewMeasure, measure_view
 
 VIEW_STEP_DEG = 360.0 / NUM_VIEWS
-# Renders stand on the robot world's table colour, so the rim that square_crop's mask dilation keeps
-# around the object is the same colour in training crops as in robot crops.
+# Renders stand on a table top of the robot world's colour.
 TABLE_HALF_EXTENTS = (0.5, 0.5, 0.01)
+
+
+# The robot's crops of objects on its table (the initial vantage and the grounder's second ones, objects
+# 8.5 cm either side of the workspace centre) see them from 37 to 81 degrees above for objects 3 to 24 cm
+# tall (39 to 82 measured in benchmarks/view_gap.py), from 0.39 to 0.51 m, with the camera aimed 0.07 to
+# 0.10 m beside them, level with their centre.
+ELEVATION_RANGE_DEG = (35.0, 82.0)
+DISTANCE_RANGE_M = (0.4, 0.55)
+AIM_OFFSET_RANGE_M = (0.04, 0.11)
+# Margin of the rendered window around the projection of the object's bounding sphere.
+WINDOW_MARGIN_PX = 2
+NEAR_M, FAR_M = 0.05, 2.0
 
 
 @dataclass(frozen=True)
 class ViewCamera:
-    """Where the camera sits relative to the object: like the Panda's wrist camera above a table."""
+    """Where the camera sits relative to the object, like the Panda's wrist camera above a table.
+
+    elevation_deg and distance are those of the line from the camera to the object's centre. The
+    camera aims at a point aim_offset_m from the object's centre, level with it, in the direction
+    aim_direction_deg (0: straight on beyond the object, 90: to its left as the camera sees it),
+    as the robot aims at the middle of its workspace with the objects around it.
+    """
 
     elevation_deg: float
     distance: float
+    aim_offset_m: float = 0.0
+    aim_direction_deg: float = 0.0
 
     @staticmethod
     def draw(rng: np.random.Generator) -> ViewCamera:
-        return ViewCamera(float(rng.uniform(30.0, 55.0)), float(rng.uniform(0.4, 0.55)))
+        return ViewCamera(float(rng.uniform(*ELEVATION_RANGE_DEG)), float(rng.uniform(*DISTANCE_RANGE_M)),
+                          float(rng.uniform(*AIM_OFFSET_RANGE_M)), float(rng.uniform(0.0, 360.0)))
+
+    def eye_and_aim(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera position and the point it aims at, seeing target from world azimuth 180 degrees."""
+        elevation, direction = math.radians(self.elevation_deg), math.radians(self.aim_direction_deg)
+        eye = target + self.distance * np.array([-math.cos(elevation), 0.0, math.sin(elevation)])
+        aim = target + self.aim_offset_m * np.array([math.cos(direction), math.sin(direction), 0.0])
+        return eye, aim
 
 
 @dataclass(frozen=True)
@@ -75,14 +104,35 @@ class ViewRenderer:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def frame(self, radius: float, distance: float) -> tuple[int, int, float]:
-        """Image width, height and vertical FOV (degrees): a square window just around an object of
-        this bounding radius at the robot camera's focal length, or the robot camera's whole frame."""
+    def window(self, eye: np.ndarray, aim: np.ndarray, target: np.ndarray, radius: float) -> tuple[int, int, int, int]:
+        """Left, top, width and height in the robot camera's image of the part rendered: the pixels
+        around the projection of a sphere of this radius at target, or the whole image."""
+        spec = self.camera
         if self.full_frame:
-            return self.camera.width, self.camera.height, self.camera.vertical_fov_deg
-        focal = self.camera.focal_px
-        window = int(min(2 * math.ceil(1.1 * focal * radius / (distance - radius)), self.camera.height))
-        return window, window, math.degrees(2 * math.atan(window / 2 / focal))
+            return 0, 0, spec.width, spec.height
+        forward = (aim - eye) / np.linalg.norm(aim - eye)
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        down = np.cross(forward, right)
+        centre = target - eye
+        depth = float(centre @ forward)
+        bounds = []
+        for axis, middle in ((right, spec.width / 2), (down, spec.height / 2)):
+            # The sphere's tangents from the eye in the plane of this image axis and the line of sight.
+            across = float(centre @ axis)
+            half = math.asin(min(1.0, radius / math.hypot(across, depth)))
+            angles = math.atan2(across, depth) + np.array([-half, half])
+            low, high = middle + spec.focal_px * np.tan(angles)
+            bounds.append((math.floor(low) - WINDOW_MARGIN_PX, math.ceil(high) + WINDOW_MARGIN_PX))
+        (left, right_px), (top, bottom) = bounds
+        return left, top, right_px - left, bottom - top
+
+    def projection(self, left: int, top: int, width: int, height: int) -> list[float]:
+        """OpenGL frustum of these pixels of the robot camera's image (principal point at its centre)."""
+        spec, scale = self.camera, NEAR_M / self.camera.focal_px
+        x0, y0 = left - spec.width / 2, spec.height / 2 - top
+        return p.computeProjectionMatrix(x0 * scale, (x0 + width) * scale, (y0 - height) * scale, y0 * scale,
+                                         NEAR_M, FAR_M)
 
     def render(self, model: ObjectModel, camera: ViewCamera) -> ObjectViews:
         p.resetSimulation(physicsClientId=self.client)
@@ -91,15 +141,11 @@ class ViewRenderer:
         p.createMultiBody(0, -1, table, [0, 0, -TABLE_HALF_EXTENTS[2]], physicsClientId=self.client)
         body = spawn_object(self.client, model, (0.0, 0.0), 0.0)
         resting = p.getBasePositionAndOrientation(body, physicsClientId=self.client)[0]
-        lo, hi = model.bounds
-        target = [0.0, 0.0, float(hi[2]) / 2]
-        # The object turns about its own vertical axis, which need not pass through its box's centre.
-        radius = float(np.linalg.norm([max(-lo[0], hi[0]), max(-lo[1], hi[1]), hi[2] / 2]))
-        elevation = math.radians(camera.elevation_deg)
-        eye = [-camera.distance * math.cos(elevation), 0.0, target[2] + camera.distance * math.sin(elevation)]
-        view = p.computeViewMatrix(eye, target, [0, 0, 1])
-        width, height, fov = self.frame(radius, camera.distance)
-        projection = p.computeProjectionMatrixFOV(fov, width / height, 0.05, 2.0)
+        target, radius = turning_sphere(model)
+        eye, aim = camera.eye_and_aim(target)
+        view = p.computeViewMatrix(eye.tolist(), aim.tolist(), [0, 0, 1])
+        left, top, width, height = self.window(eye, aim, target, radius)
+        projection = self.projection(left, top, width, height)
         crops, measures = [], []
         for i in range(NUM_VIEWS):
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
@@ -119,3 +165,10 @@ class ViewRenderer:
             measures.append(measure_view(np.where(on, seg >> 24, -1), len(model.parts)))
         return ObjectViews(crops, measures)
 
+
+def turning_sphere(model: ObjectModel) -> tuple[np.ndarray, float]:
+    """Centre and radius of a sphere that holds the object in every view: it turns about its own vertical
+    axis, which need not pass through its box's centre."""
+    lo, hi = model.bounds
+    reach = np.linalg.norm([max(-lo[0], hi[0]), max(-lo[1], hi[1]), hi[2] / 2])
+    return np.array([0.0, 0.0, float(hi[2]) / 2]), float(reach)
