@@ -5,9 +5,11 @@ import pybullet as p
 import pytest
 
 from snare_ros.sim.objects import CATEGORIES, FAMILIES, build_object, spawn_object
+from snare_ros.sim.objects.checks import LOOKS, check_look, look_faults
 from snare_ros.sim.objects.model import MAX_FOOTPRINT_M, MAX_HEIGHT_M
 
 SEEDS = range(3)
+LOOK_SEEDS = range(40)
 
 
 def test_enough_categories_each_in_one_family():
@@ -28,6 +30,41 @@ def test_same_seed_same_object_and_within_limits(category):
         assert hi[2] <= MAX_HEIGHT_M + 1e-6
         assert max(hi[0] - lo[0], hi[1] - lo[1]) <= MAX_FOOTPRINT_M + 1e-6
         assert a.attributes["color"] in a.attributes["colors"]
+
+
+def test_every_category_has_a_look():
+    assert sorted(LOOKS) == sorted(CATEGORIES)
+
+
+@pytest.mark.parametrize("category", sorted(CATEGORIES))
+def test_every_seed_looks_like_its_category(category):
+    for seed in LOOK_SEEDS:
+        model = build_object(category, seed)
+        assert look_faults(model) == [], model.object_id
+
+
+@pytest.mark.parametrize(("built", "called", "fault"), [
+    ("bucket", "kettle", "no spout"), ("pot", "bowl", "has a handle"), ("box", "chest", "no latch"),
+    ("bowl", "pan", "no handle"), ("pot", "pan", "body_aspect"), ("chest", "box", "flat_lid"),
+    ("pitcher", "mug", "has a spout"), ("bottle", "can", "neck")])
+def test_an_object_that_looks_like_another_category_is_refused(built, called, fault):
+    model = next(m for m in (build_object(built, seed) for seed in range(20))
+                 if any(fault in f for f in look_faults(_renamed(m, called))))
+    with pytest.raises(ValueError, match=fault):
+        check_look(_renamed(model, called))
+
+
+def _renamed(model, category):
+    model.category = category
+    return model
+
+
+def test_parts_of_one_role_have_the_colour_the_attributes_give():
+    model = build_object("chair", 0)
+    legs = [p for p in model.parts if p.role == "leg"]
+    legs[0].color = next(c for c in ("red", "blue") if c != legs[1].color)
+    with pytest.raises(ValueError, match="leg drawn"):
+        check_look(model)
 
 
 def test_seeds_give_different_objects():

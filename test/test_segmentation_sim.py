@@ -45,6 +45,8 @@ def test_a_block_stacked_on_another_is_a_second_object(world):
                               physicsClientId=world.client)
     bodies = {world.objects["base"]: "box", block: "box"}
     result = evaluate_views(world, Segmenter(), bodies, ["initial", "left"], tolerance_m=0.04)
+    # The block is no scene object, so clear_scene would leave it floating into the next test's scene.
+    p.removeBody(block, physicsClientId=world.client)
     for view in result.views:
         assert [pieces for _, pieces in view.pieces] == [1, 1], f"{view.vantage}: {view.predicted} found"
     assert result.changed_id == 0

@@ -10,6 +10,7 @@ import numpy as np
 
 from . import furniture, misc, vessels
 from .builder import ALL_COLORS, FURNITURE_COLORS, Builder
+from .checks import check_look
 from .model import ObjectModel
 
 Recipe = Callable[[Builder], None]
@@ -42,11 +43,14 @@ def object_id(category: str, seed: int) -> str:
 
 
 def build_object(category: str, seed: int) -> ObjectModel:
-    """The object of this category and seed; the same arguments always give the same object."""
+    """The object of this category and seed; the same arguments always give the same object.
+    Raises ValueError where it does not look like its category (checks.LOOKS)."""
     if category not in CATEGORIES:
         raise KeyError(f"unknown category {category!r}; known: {', '.join(sorted(CATEGORIES))}")
     recipe, palette = CATEGORIES[category]
     rng = np.random.default_rng([zlib.crc32(category.encode()), seed])
     builder = Builder(rng, palette)
     recipe(builder)
-    return builder.finish(object_id(category, seed), category, seed)
+    model = builder.finish(object_id(category, seed), category, seed)
+    check_look(model)
+    return model

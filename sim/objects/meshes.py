@@ -6,6 +6,9 @@ import numpy as np
 import trimesh
 
 ROUND_SECTIONS = 32
+# How far a part reaches into the part it sits on, so that no faces of the two coincide (coincident
+# faces z-fight: the renderer shows one or the other pixel by pixel).
+SINK_M = 0.0005
 
 
 def box(size: tuple[float, float, float], center: tuple[float, float, float]) -> trimesh.Trimesh:
@@ -42,12 +45,6 @@ def lathe(profile: list[tuple[float, float]], square: bool = False) -> trimesh.T
     return trimesh.creation.revolve(points, sections=ROUND_SECTIONS)
 
 
-def ring(radius: float, z: float, height: float, thickness: float = 0.002, square: bool = False) -> trimesh.Trimesh:
-    """A band around a body of the given radius at height z (a stripe)."""
-    r0, r1 = radius, radius + thickness
-    return lathe([(r0, z), (r1, z), (r1, z + height), (r0, z + height), (r0, z)], square=square)
-
-
 def loop_handle(major: float, minor: float, center: tuple[float, float, float], normal: str) -> trimesh.Trimesh:
     """A torus (a handle loop) whose ring plane has the given normal axis ("x" or "y")."""
     mesh = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=24, minor_sections=8)
@@ -74,3 +71,20 @@ def keep_faces(mesh: trimesh.Trimesh, keep: np.ndarray) -> trimesh.Trimesh:
     kept = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False)
     kept.remove_unreferenced_vertices()
     return kept
+
+
+def half_cylinder(radius: float, length: float, center: tuple[float, float, float], sections: int = 16
+                  ) -> trimesh.Trimesh:
+    """The upper half of a cylinder lying along y, flat face down at center's z (a chest's curved lid).
+
+    A closed prism of its own, so that no face of it lies inside or on the faces of what it sits on.
+    """
+    angles = np.linspace(0.0, np.pi, sections + 1)
+    outline = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
+    vertices = np.vstack([[0.0, 0.0], outline])
+    faces = np.array([[0, k, k + 1] for k in range(1, sections + 1)])
+    mesh = trimesh.creation.extrude_triangulation(vertices, faces, length)
+    # Extruded along +z from the (x, z) outline drawn in the x-y plane: turn it to lie along y.
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    mesh.apply_translation([center[0], center[1] + length / 2, center[2]])
+    return mesh

@@ -14,14 +14,14 @@ def build_lamp(b: Builder) -> None:
         meshes.cylinder(base_r, base_h, (0, 0, base_h / 2), sections=24)
     b.add("base", base, b.accent(0.6), flat_shaded=square_base)
     b.shape.add("square base" if square_base else "round base")
-    pole_h = b.uniform(0.08, 0.16)
+    pole_h = b.uniform(0.1, 0.16)
     bent = b.chance(0.35)
     top = (base_r * 0.8 if bent else 0.0, 0.0, base_h + pole_h)
     b.add("pole", meshes.tilted_cylinder(0.003, (0, 0, base_h), top), b.accent(0.5), counted=False)
     if bent:
         b.shape.add("bent arm")
     shade_h = b.uniform(0.035, 0.06)
-    r_low = b.uniform(0.03, 0.05)
+    r_low = b.uniform(0.025, 0.042)  # narrow enough that the pole shows under it from above
     kind = b.pick(("cone", "drum", "dome"))
     r_top = {"cone": r_low * 0.45, "drum": r_low, "dome": r_low * 0.2}[kind]
     z0 = top[2] - shade_h * 0.6
@@ -41,7 +41,8 @@ def build_hammer(b: Builder) -> None:
     head = b.uniform(0.012, 0.02)
     b.add("head", meshes.box((head_l, head, head), (0, -length / 2, head / 2)), b.pick(("gray", "black", "gray")))
     if b.chance(0.5):
-        b.add("claw", meshes.box((head_l * 0.5, head * 0.6, head * 0.5), (-head_l * 0.7, -length / 2, head / 4)),
+        claw_z = head / 4 + meshes.SINK_M  # its bottom off the head's, which lies on the table
+        b.add("claw", meshes.box((head_l * 0.5, head * 0.6, head * 0.5), (-head_l * 0.7, -length / 2, claw_z)),
               b.parts[-1].color)
     b.shape.update(("long", "thin") if r < 0.0065 else ("long", "thick handle"))
     b.shape.add("big head" if head_l > 0.05 else "small head")
@@ -61,14 +62,16 @@ def build_spatula(b: Builder) -> None:
 
 
 def build_pan(b: Builder) -> None:
-    r = b.uniform(0.04, 0.055)
-    h = b.uniform(0.015, 0.03)
+    """A frying pan: shallow (depth a tenth to a sixth of its width) with a handle about as long as
+    the pan is wide; a lid, when there is one, differs in colour so that it shows."""
+    r = b.uniform(0.04, 0.05)
+    h = 2 * r * b.uniform(0.1, 0.16)
     wall = 0.003
     b.add("body", meshes.lathe([(0, 0), (r * 0.85, 0), (r, h), (r - wall, h), (r * 0.85 - wall, wall), (0, wall)]),
           counted=False, flat_shaded=False)
-    length = b.uniform(0.05, 0.08)
-    b.add("handle", meshes.box((0.012, length, 0.008), (0, r + length / 2 - 0.002, h * 0.8)), b.accent(0.3))
-    if b.chance(0.4):
+    length = 2 * r * b.uniform(0.85, 1.1)
+    b.add("handle", meshes.box((0.012, length, 0.007), (0, r + length / 2 - 0.002, h - 0.004)), b.accent(0.3))
+    if b.chance(0.3):
         b.add("lid", meshes.lathe([(0, h + 0.012), (r * 0.97, h), (r * 0.97, h + 0.002), (0, h + 0.014)]),
-              b.accent(0.4), flat_shaded=False)
-    b.shape.update(("round", "flat", "shallow" if h < 0.022 else "deep"))
+              b.color(differ_from=(b.body_color,)), flat_shaded=False)
+    b.shape.update(("round", "flat", "shallow" if h < 0.26 * r else "deep"))
