@@ -626,7 +626,8 @@ def main() -> None:
     print()
     print("\n".join(text_table(text)))
     seconds = round(time.perf_counter() - start, 1)
-    print(f"\n{image_info['objects']} objects ({args.split} split), {seconds} s")
+    counts = image_info["objects"]
+    print(f"\n{counts['train']} probe-train / {counts['test']} probe-test objects ({args.split} split), {seconds} s")
     print(json.dumps({"dataset": str(args.dataset), "checkpoint": str(args.checkpoint or "shipped default"),
                       **image_info, "image": image, "text": text, "text_tasks": text_info, "seconds": seconds}))
 
