@@ -31,17 +31,20 @@ class LeggedRecipe:
     cushion: float = 0.0
     long_top: bool = False
     top_role: str = "seat"
+    shelf_or_drawer: bool = False  # a side table has one of them (else it is a stool)
+    cushion_or_back: bool = False  # a bench has one of them (else it is a low table)
 
 
 LEGGED: dict[str, LeggedRecipe] = {
     "chair": LeggedRecipe((0.07, 0.1), (0.08, 0.1), back=1.0, arms=0.2, cushion=0.4),
     "armchair": LeggedRecipe((0.06, 0.08), (0.1, 0.12), back=1.0, arms=1.0, cushion=0.6),
-    "stool": LeggedRecipe((0.08, 0.14), (0.06, 0.09), round_top=0.6, shelf=0.3, cushion=0.3),
-    "bench": LeggedRecipe((0.05, 0.08), (0.05, 0.07), back=0.4, arms=0.3, long_top=True, cushion=0.2),
+    "stool": LeggedRecipe((0.08, 0.14), (0.06, 0.09), round_top=0.6, cushion=0.3),
+    "bench": LeggedRecipe((0.05, 0.08), (0.05, 0.07), back=0.4, arms=0.3, long_top=True, cushion=0.3,
+                          cushion_or_back=True),
     "table": LeggedRecipe((0.08, 0.12), (0.1, 0.14), round_top=0.35, shelf=0.35, top_role="top"),
     "desk": LeggedRecipe((0.08, 0.11), (0.08, 0.1), drawers=0.7, shelf=0.2, long_top=True, top_role="top"),
     "side_table": LeggedRecipe((0.08, 0.12), (0.06, 0.09), round_top=0.5, shelf=0.5, drawers=0.3,
-                               top_role="top"),
+                               top_role="top", shelf_or_drawer=True),
 }
 
 
@@ -73,13 +76,6 @@ def build_legged(b: Builder, recipe: LeggedRecipe) -> None:
               leg_color, flat_shaded=False)
     b.shape.add("thick legs" if leg_r > 0.0055 else "thin legs")
     b.shape.add("tall" if seat_h > 0.105 else "low")
-    if b.chance(recipe.cushion):
-        # Parts on the seat reach into it by different depths (cushion 1 mm, arms 0.5 mm, back 0), so
-        # that no two of their bottoms lie in one plane.
-        b.add("cushion", meshes.box((depth * 0.85, width * 0.85, 0.008 + 2 * SINK_M), (0, 0, seat_h + 0.004 - SINK_M)),
-              b.color(differ_from=(b.body_color,)))
-    if b.chance(recipe.shelf):
-        b.add("shelf", meshes.box((depth * 0.85, width * 0.85, thick * 0.8), (0, 0, seat_h * 0.3)), b.accent(0.7))
     if b.chance(recipe.drawers):
         count = b.integer(1, 3) if recipe.long_top else 1
         drawer_w = width * 0.8 / count
@@ -91,8 +87,17 @@ def build_legged(b: Builder, recipe: LeggedRecipe) -> None:
                                        (0.0, y, seat_h - thick - seat_h * 0.1 + SINK_M / 2)), drawer_color)
             b.add("knob", meshes.sphere(0.004, (depth * 0.45 + 0.003, y, seat_h - thick - seat_h * 0.1)),
                   knob_color)
+    if b.chance(recipe.shelf) or (recipe.shelf_or_drawer and not b.counts["drawer"]):
+        shelf = meshes.cylinder(depth * 0.42, thick * 0.8, (0, 0, seat_h * 0.3), sections=28) if round_top else \
+            meshes.box((depth * 0.85, width * 0.85, thick * 0.8), (0, 0, seat_h * 0.3))
+        b.add("shelf", shelf, b.accent(0.7), flat_shaded=not round_top)
     if b.chance(recipe.back):
         add_back(b, depth, width, seat_h)
+    if b.chance(recipe.cushion) or (recipe.cushion_or_back and not b.counts["back"]):
+        # Parts on the seat reach into it by different depths (cushion 1 mm, arms 0.5 mm, back 0), so
+        # that no two of their bottoms lie in one plane.
+        b.add("cushion", meshes.box((depth * 0.85, width * 0.85, 0.008 + 2 * SINK_M), (0, 0, seat_h + 0.004 - SINK_M)),
+              b.color(differ_from=(b.body_color,)))
     if b.chance(recipe.arms):
         arm_h = b.uniform(0.025, 0.045)
         arm_color = b.accent(0.7)

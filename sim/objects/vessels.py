@@ -28,7 +28,8 @@ class VesselRecipe:
     """Draw ranges and part chances of one category. aspect, when given, sets the body's
     height / diameter (a bowl's depth against its width) instead of drawing the height; handle_z is
     where side handles sit, as a share of the height; a lip spout is a pitcher's short wide one at
-    the rim; mouth flares the rim out above the neck (a vase's, where a bottle's stays narrow)."""
+    the rim; mouth flares the rim out above the neck (a vase's, where a bottle's stays narrow);
+    rolled_rim is a flowerpot's thick band round the top (a bucket has none)."""
 
     height: tuple[float, float]
     radius: tuple[float, float]
@@ -45,6 +46,7 @@ class VesselRecipe:
     lip_spout: bool = False
     neck: bool = False
     mouth: bool = False
+    rolled_rim: bool = False
     label: float = 0.3
     stripe: float = 0.3
     pedal: float = 0.0
@@ -77,7 +79,7 @@ RECIPES: dict[str, VesselRecipe] = {
     "trash_can": VesselRecipe((0.12, 0.2), (0.045, 0.065), ("straight", "flared"), square=0.4, lid=0.5,
                               pedal=0.35, label=0.2),
     "flowerpot": VesselRecipe((0.07, 0.12), (0.045, 0.065), ("flared",), stripe=0.5, saucer=0.5, label=0.1,
-                              square=0.2),
+                              square=0.2, rolled_rim=True),
 }
 # Parts that make a round object look different from each side; one without any gets a label.
 TURNING_PARTS = ("label", "spout", "pedal")
@@ -150,6 +152,10 @@ def build_vessel(b: Builder, recipe: VesselRecipe) -> None:
               b.accent(0.3), flat_shaded=False)
         if b.chance(0.5) and not recipe.neck:
             b.add("knob", meshes.sphere(rim * 0.2, (0, 0, height + lid_h + rim * 0.1)), b.accent(0.5))
+    if recipe.rolled_rim:
+        # Its top 0.5 mm above the wall's, so that the two rings do not lie in one plane.
+        rim_band = meshes.lathe(skin(outer, height * 0.84, height + meshes.SINK_M, depth=4.0), square=square)
+        b.add("rim", rim_band, counted=False, flat_shaded=square)
     add_handles(b, recipe, outer, height, closed)
     if b.chance(recipe.spout):
         z0 = height * (0.85 if recipe.lip_spout else 0.35)
