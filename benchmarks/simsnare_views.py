@@ -2,9 +2,11 @@
 
     .venv/bin/python benchmarks/simsnare_views.py [--objects 20]
 
-Both give the same crops (the object is centred either way); the window is faster. The last line
-of stdout is one JSON object: ms per object (8 views) for each, their ratio, and the mean absolute
-pixel difference between the two crops.
+Both give the same crops: the window is the part of the robot camera's image where the object
+projects, off the centre as the camera aims beside the object, rendered through an off-centre frustum;
+the window is faster. The last line of stdout is one JSON object: ms per object (8 views) for each,
+their ratio, the mean absolute pixel difference between the two crops and the share of crop pixels
+that differ at all (TinyRenderer may break depth ties between coincident faces differently).
 """
 
 from __future__ import annotations
@@ -35,11 +37,14 @@ def main() -> None:
     with ViewRenderer() as window, ViewRenderer(full_frame=True) as full:
         window_ms, window_views = time_renders(window, models, cameras)
         full_ms, full_views = time_renders(full, models, cameras)
-    difference = np.mean([np.abs(a.astype(int) - b.astype(int)).mean() for w, f in zip(window_views, full_views,
-                          strict=True) for a, b in zip(w.crops, f.crops, strict=True)])
+    pairs = [(a.astype(int), b.astype(int)) for w, f in zip(window_views, full_views, strict=True)
+             for a, b in zip(w.crops, f.crops, strict=True)]
+    difference = np.mean([np.abs(a - b).mean() for a, b in pairs])
+    differing = np.mean([(a != b).any(axis=-1).mean() for a, b in pairs])
     print(json.dumps({"objects": args.objects, "window_ms_per_object": round(window_ms, 1),
                       "full_frame_ms_per_object": round(full_ms, 1), "speedup": round(full_ms / window_ms, 2),
-                      "mean_abs_pixel_difference": round(float(difference), 2)}))
+                      "mean_abs_pixel_difference": round(float(difference), 3),
+                      "differing_pixel_share": round(float(differing), 6)}))
 
 
 if __name__ == "__main__":
