@@ -20,6 +20,7 @@ from snare_ros.constants import NUM_VIEWS
 
 from ..heads import LagorHead, build_head
 from .features import UNLABELLED, FeatureFold
+from .phenomena import PHENOMENA, phenomena
 
 VIEW_SETS = {"one": 1, "two": 2, "all": NUM_VIEWS}
 EVAL_BATCH = 4096
@@ -102,6 +103,18 @@ def accuracy_split(correct: torch.Tensor, visual: torch.Tensor) -> dict[str, flo
     return {"all": pct(torch.ones_like(correct)), "visual": pct(visual), "blind": pct(~visual)}
 
 
+def phenomenon_accuracy(correct: torch.Tensor, annotations: list[str]) -> dict[str, float]:
+    """correct [P, R] -> % per phenomenon (phenomena.PHENOMENA) over the records showing it, and their count."""
+    shown = [phenomena(a) for a in annotations]
+    out = {}
+    for name in PHENOMENA:
+        rows = torch.tensor([name in s for s in shown])
+        if rows.any():
+            out[name] = float(100.0 * correct[:, rows].float().mean())
+            out[f"{name} n"] = float(rows.sum())
+    return out
+
+
 @torch.no_grad()
 def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int,
              second_offset: int | None = None) -> Evaluation:
@@ -124,7 +137,9 @@ def evaluate(head: nn.Module, fold: FeatureFold, view_set: str, seed: int,
     probabilities = torch.stack(passes)
     metrics: dict[str, float] = {}
     if fold.labelled:
-        metrics = accuracy_split(probabilities.argmax(-1) == fold.labels, fold.visual)
+        correct = probabilities.argmax(-1) == fold.labels
+        metrics = accuracy_split(correct, fold.visual)
+        metrics |= phenomenon_accuracy(correct, [r.annotation for r in fold.records])
     if view_hits:
         metrics["view_exact"] = float(100.0 * torch.cat(view_hits).mean())
         metrics["view_within_one"] = float(100.0 * torch.cat(view_near).mean())

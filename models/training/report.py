@@ -12,6 +12,7 @@ from scipy import stats
 
 from .features import FeatureFold
 from .loop import Evaluation
+from .phenomena import PHENOMENA
 
 SPLITS = ("all", "visual", "blind")
 FOLDS = ("val", "test")
@@ -72,6 +73,7 @@ def markdown_table(rows: list[dict], summary: dict, tests: list[dict], title: st
                      f"{cell(summary, name, 'test', 'view_exact')} (test); within one 45° step "
                      f"{cell(summary, name, 'val', 'view_within_one')} (val), "
                      f"{cell(summary, name, 'test', 'view_within_one')} (test).")
+    lines += phenomenon_table(rows, summary)
     lines += ["", f"Welch two-tailed t-tests on All accuracy, Bonferroni over {len(tests)} tests:", "",
               "| comparison | fold | difference | p | p corrected | significant (< 0.05) |",
               "|---|---|---|---|---|---|"]
@@ -79,6 +81,24 @@ def markdown_table(rows: list[dict], summary: dict, tests: list[dict], title: st
         lines.append(f"| {t['better']} > {t['worse']} | {t['fold']} | {t['difference']:+.2f} | {t['p']:.2g} | "
                      f"{t['p_bonferroni']:.2g} | {'yes' if t['significant'] else 'no'} |")
     return "\n".join(lines) + "\n"
+
+
+def phenomenon_table(rows: list[dict], summary: dict) -> list[str]:
+    """Test-fold accuracy by what the expression does with language (phenomena.PHENOMENA), every row."""
+    labelled = [f for f in ("test", "val") if any(p in summary.get(r["name"], {}).get(f, {})
+                                                  for r in rows for p in PHENOMENA)]
+    if not labelled:
+        return []
+    fold = labelled[0]
+    names = [p for p in PHENOMENA if any(p in summary.get(r["name"], {}).get(fold, {}) for r in rows)]
+    counts = next(summary[r["name"]][fold] for r in rows if names[0] in summary.get(r["name"], {}).get(fold, {}))
+    header = [f"{p} ({int(counts[f'{p} n']['mean']) if f'{p} n' in counts else 0})" for p in names]
+    lines = ["", f"Accuracy % by phenomenon, {fold} fold (records with it in brackets; a record may show several):",
+             "", "| model | views | " + " | ".join(header) + " |", "|" + "---|" * (len(names) + 2)]
+    for row in rows:
+        lines.append(f"| {row['name']} | {row['views']} | "
+                     + " | ".join(cell(summary, row["name"], fold, p) for p in names) + " |")
+    return lines
 
 
 def plot(rows: list[dict], summary: dict, path: str | Path) -> None:
