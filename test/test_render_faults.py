@@ -1,13 +1,17 @@
 """Render faults a person saw in SimSNARE's views, checked on every category: speckle where two parts'
 faces coincide (z-fighting: chest lids, the flat ends of curved lids), a part's face lying in another's
-(shelves showing through side walls, trim lines on bookshelf tops), and parts that float free."""
+(shelves showing through side walls, trim lines on bookshelf tops), and parts that float free; and
+the per-category sheets a person checks them on."""
 
 import math
 
+import cv2
 import numpy as np
 import pybullet as p
 import pytest
 
+from snare_ros.dataset.simsnare.render import ViewRenderer
+from snare_ros.dataset.simsnare.sheets import TEXT_H, label_lines, write_sheet
 from snare_ros.sim.objects import CATEGORIES, build_object, spawn_object
 from snare_ros.sim.objects.model import ObjectModel
 from snare_ros.sim.objects.spawn import DROP_CLEARANCE_M as DROP_M
@@ -178,3 +182,12 @@ def test_no_speckle_or_show_through_in_renders(client, category):
         found = render_faults(client, model)
         assert max(i for i, _ in found.values()) <= MAX_ISOLATED_PX and max(t for _, t in found.values()) == 0, \
             f"{model.object_id}: (isolated part pixels, tied blocks) by azimuth {found}"
+
+
+def test_a_category_sheet_shows_every_view_of_each_object_under_its_label(tmp_path):
+    with ViewRenderer(32) as renderer:
+        path = write_sheet(renderer, "chest", range(2), tmp_path)
+    sheet = cv2.imread(str(path))
+    assert sheet.shape[:2] == (2 * (TEXT_H + 32), 8 * 32)
+    lines = label_lines(build_object("chest", 0))
+    assert lines[0].startswith("chest_00000") and "lid" in lines[1] and "latch" in lines[1]
