@@ -10,7 +10,7 @@ import numpy as np
 
 from . import furniture, misc, vessels
 from .builder import ALL_COLORS, FURNITURE_COLORS, Builder
-from .checks import check_look
+from .checks import look_faults
 from .model import ObjectModel
 
 Recipe = Callable[[Builder], None]
@@ -38,19 +38,27 @@ FAMILIES: dict[str, tuple[str, ...]] = {
 }
 
 
+REDRAWS = 5
+
+
 def object_id(category: str, seed: int) -> str:
     return f"{category}_{seed:05d}"
 
 
 def build_object(category: str, seed: int) -> ObjectModel:
     """The object of this category and seed; the same arguments always give the same object.
-    Raises ValueError where it does not look like its category (checks.LOOKS)."""
+
+    A draw that does not look like its category (checks.LOOKS: a recipe's ranges sometimes meet at a
+    boundary) is drawn again from a generator of its own, up to REDRAWS times, then ValueError."""
     if category not in CATEGORIES:
         raise KeyError(f"unknown category {category!r}; known: {', '.join(sorted(CATEGORIES))}")
     recipe, palette = CATEGORIES[category]
-    rng = np.random.default_rng([zlib.crc32(category.encode()), seed])
-    builder = Builder(rng, palette)
-    recipe(builder)
-    model = builder.finish(object_id(category, seed), category, seed)
-    check_look(model)
-    return model
+    for attempt in range(REDRAWS + 1):
+        rng = np.random.default_rng([zlib.crc32(category.encode()), seed, *([attempt] if attempt else [])])
+        builder = Builder(rng, palette)
+        recipe(builder)
+        model = builder.finish(object_id(category, seed), category, seed)
+        faults = look_faults(model)
+        if not faults:
+            return model
+    raise ValueError(f"{model.object_id} does not look like a {category} in {REDRAWS + 1} draws: {'; '.join(faults)}")

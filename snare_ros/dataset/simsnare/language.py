@@ -51,7 +51,8 @@ SHAPE_PHRASES: dict[str, str] = {
     "narrow at the top": "narrow at the top", "wide at the top": "wide at the top", "on wheels": "on wheels",
     "arched handle": "with an arched handle", "thick legs": "with thick legs", "thin legs": "with thin legs",
     "tall back": "with a tall back", "low back": "with a low back", "open front": "with an open front",
-    "curved top": "with a curved top", "square base": "with a square base", "round base": "with a round base",
+    "curved top": "with a curved top", "flat top": "with a flat top", "square base": "with a square base",
+    "round base": "with a round base",
     "bent arm": "with a bent arm", "cone shaped shade": "with a cone shaped shade",
     "cylindrical shade": "with a cylindrical shade", "dome shade": "with a dome shade",
     "tall stand": "with a tall stand", "short stand": "with a short stand", "big head": "with a big head",
@@ -82,7 +83,8 @@ OPPOSITE_PAIRS = (
     ("round", "rectangular"), ("circular", "square"), ("circular", "rectangular"), ("cylindrical", "tapered"),
     ("cylindrical", "flared"), ("tapered", "flared"), ("narrow at the top", "wide at the top"),
     ("cone shaped shade", "cylindrical shade"), ("cone shaped shade", "dome shade"),
-    ("cylindrical shade", "dome shade"), ("long", "square"), ("thin", "thick"),
+    ("cylindrical shade", "dome shade"), ("long", "square"), ("thin", "thick"), ("curved top", "flat top"),
+    ("straight", "curved"), ("straight", "bulging"), ("straight", "tapered"), ("straight", "flared"),
 )
 SHAPE_OPPOSITES: dict[str, frozenset[str]] = {
     word: frozenset(b if a == word else a for a, b in OPPOSITE_PAIRS if word in (a, b))
