@@ -61,11 +61,16 @@ from snare_ros.sim.objects.catalogue import load_object
 FOLDS = ("train", "val", "test")
 # A part is seen where it covers this share of the crop: 5x5 pixels of a 224-pixel crop.
 MIN_PART_AREA = 0.0005
-# Share of a part's border with the rest of its object that must be an edge one sees.
+# Share of a part's outline that must be an edge one sees.
 MIN_EDGE_SHARE = 0.5
+# Label of background pixels inside the object's convex hull (its holes and notches).
+NOTCH = -2
 # A part sticks out where the notches and holes it adds to the silhouette's convex hull cover this
 # share of its own pixels.
 STICKS_OUT_GAP = 0.2
+# Two touching parts are seen as two where the notches between them cover this share of the
+# smaller (two touching discs: 0.27).
+APART_NOTCH = 0.1
 MIN_CONTRAST = 20.0
 MIN_VIEWS = 3
 PRESENT_SHARE = 0.02
@@ -222,7 +227,7 @@ def measure(model: ObjectModel, views: list[View]) -> Seen:
         role_pixels = np.concatenate([v.lab[np.isin(v.labels, columns)] for v in views])
         role_color[role] = PALETTE_NAMES[int(nearest_color(np.median(role_pixels, axis=0)[None])[0])] \
             if len(role_pixels) else ""
-        seen_apart[role] = max(apart(v, columns, min_pixels) for v in views)
+        seen_apart[role] = max((apart(views[i], columns, min_pixels) for i in shown), default=0)
         part_measures[role] = sizes_of(views, columns, shown)
     boxes = np.array([silhouette_box(v) for v in views], float)
     return Seen(pixel_share, {c: round(float(s), 4) for c, s in color_share.items()}, made_out, role_color, seen_apart,
@@ -260,36 +265,55 @@ def border(labels: np.ndarray, inside: np.ndarray, colors: np.ndarray | None = N
     return np.concatenate(labels_out), np.concatenate(contrast) if contrast else np.zeros(0)
 
 
+def hull_of(mask: np.ndarray) -> np.ndarray:
+    """The mask's convex hull, filled."""
+    hull = np.zeros(mask.shape, np.uint8)
+    points = cv2.findNonZero(mask.astype(np.uint8))
+    if points is not None:
+        cv2.fillConvexPoly(hull, cv2.convexHull(points), 1)
+    return hull.astype(bool)
+
+
 def hull_gap(mask: np.ndarray) -> int:
     """Pixels of the mask's convex hull that the mask leaves out (a handle's hole, the notch of a chair's back)."""
-    points = cv2.findNonZero(mask.astype(np.uint8))
-    if points is None:
-        return 0
-    hull = np.zeros(mask.shape, np.uint8)
-    cv2.fillConvexPoly(hull, cv2.convexHull(points), 1)
-    return int(hull.sum() - mask.sum())
+    return int(hull_of(mask).sum() - mask.sum())
 
 
 def made_out_in(view: View, columns: list[int], min_pixels: float) -> bool:
     """Does the view show the role as a part: enough pixels, and either it sticks out (the silhouette
     has a notch or a hole that it makes: a handle, a chair's back seen from the side, legs) or most of
-    its border with the rest of the object is an edge one sees (the rendered colours two pixels apart
-    across it differ: another colour, or a fold in the surface that shading shows)? A lid flush with
-    a pot of its colour is neither: one sees the top of a pot, not a lid."""
+    its outline is an edge one sees: against the background seen through the object's holes and
+    notches (slats), or against the rest of the object in another colour or shade? A lid flush
+    with a pot of its colour is neither: its rim against the background outside is the top of a pot."""
     inside = np.isin(view.labels, columns)
     if inside.sum() < min_pixels:
         return False
     whole = view.labels >= 0
     if hull_gap(whole) - hull_gap(whole & ~inside) >= STICKS_OUT_GAP * inside.sum():
         return True
-    outside, contrast = border(view.labels, inside, view.lab, step=2)
-    on_object = outside >= 0
-    return bool((contrast[on_object] >= MIN_CONTRAST).mean() >= MIN_EDGE_SHARE) if on_object.any() else True
+    labels = np.where(~whole & hull_of(whole), NOTCH, view.labels)
+    return edge_share(labels, view.lab, inside) >= MIN_EDGE_SHARE
+
+
+def edge_share(labels: np.ndarray, colors: np.ndarray, inside: np.ndarray,
+               counted: Callable[[np.ndarray], np.ndarray] | None = None) -> float:
+    """Share of the region's border pairs (all, or those counted selects by the outside pixel's label) that
+    are an edge one sees: background labelled NOTCH, or object pixels whose rendered colours differ
+    by MIN_CONTRAST next to each other (another colour, even a thin stripe) or two pixels apart (a
+    fold in the surface that shading shows, past the pixel the crop blends)."""
+    shares = []
+    for step in (1, 2):
+        outside, contrast = border(labels, inside, colors, step)
+        chosen = counted(outside) if counted else np.ones(len(outside), bool)
+        edge = (outside == NOTCH) | ((outside >= 0) & (contrast >= MIN_CONTRAST))
+        shares.append(float(edge[chosen].mean()) if chosen.any() else 1.0)
+    return max(shares)
 
 
 def apart(view: View, columns: list[int], min_pixels: float) -> int:
-    """How many of the role's parts the view shows apart: parts with enough pixels, those that touch
-    with no edge one sees between them (as two drawers flush in one panel) merged into one."""
+    """How many of the role's parts the view shows apart: parts with enough pixels, two that touch
+    merged into one where there is neither an edge one sees between them nor a notch in their outline
+    (as two drawers flush in one panel; three speaker cones in a row keep their round outlines)."""
     shown = [k for k in columns if (view.labels == k).sum() >= min_pixels]
     group = {k: k for k in shown}
 
@@ -299,10 +323,15 @@ def apart(view: View, columns: list[int], min_pixels: float) -> int:
         return k
 
     for k in shown:
-        outside, contrast = border(view.labels, view.labels == k, view.lab, step=2)
+        mine = view.labels == k
+        touching = set(border(view.labels, mine)[0].tolist())
         for j in shown:
-            between = outside == j
-            if j != k and between.any() and (contrast[between] >= MIN_CONTRAST).mean() < MIN_EDGE_SHARE:
+            if j == k or j not in touching:
+                continue
+            theirs = view.labels == j
+            notch = hull_gap(mine | theirs) - hull_gap(mine) - hull_gap(theirs)
+            if notch < APART_NOTCH * min(mine.sum(), theirs.sum()) and \
+                    edge_share(view.labels, view.lab, mine, lambda outside, j=j: outside == j) < MIN_EDGE_SHARE:
                 group[root(j)] = root(k)
     return len({root(k) for k in shown})
 

@@ -26,10 +26,14 @@ def box(extents: tuple[float, float, float], centre: tuple[float, float, float])
 
 
 def boxy_object(lid_color: str) -> ObjectModel:
-    """A red box 6 x 6 x 8 cm with a lid on top and two yellow knobs apart on its front (+x)."""
+    """A red box 6 x 6 x 8 cm with a lid on top and two yellow knobs apart on its front (+x); the
+    red-lidded one also has a red C-shaped handle on its side (+y)."""
     parts = [Part("body", box((0.06, 0.06, 0.08), (0.0, 0.0, 0.04)), "red"),
              Part("lid", box((0.06, 0.06, 0.012), (0.0, 0.0, 0.086)), lid_color)]
     parts += [Part("knob", box((0.012, 0.014, 0.014), (0.036, y, 0.045)), "yellow") for y in (-0.017, 0.017)]
+    if lid_color == "red":
+        parts += [Part("handle", box((0.01, 0.025, 0.008), (0.0, 0.0425, z)), "red") for z in (0.02, 0.06)]
+        parts.append(Part("handle", box((0.01, 0.008, 0.048), (0.0, 0.051, 0.04)), "red"))
     return ObjectModel(f"test_{lid_color}", "box", 0, parts)
 
 
@@ -62,20 +66,26 @@ def test_parts_and_counts_of_a_known_object(seen):
     assert audit.judge(claim("lacks", role="lid"), lidded, plain) is False
     assert audit.judge(claim("count", role="knob", number=2), lidded, plain) is True
     assert audit.judge(claim("count", role="knob", number=1), lidded, plain) is False
-    assert audit.judge(claim("lacks", role="handle"), lidded, plain) is True
 
 
-def test_a_lid_of_its_pots_colour_is_not_seen(seen):
-    """The red lid on the red box is a top, not a lid one can point at."""
-    assert audit.judge(claim("has", role="lid"), seen["red"], seen["blue"]) is not True
+def test_a_part_of_its_objects_colour_is_seen_only_where_it_sticks_out(seen):
+    """The red lid flush on the red box is a top, not a lid one can point at, in any view; the red
+    handle on its side shows by its shape (the hole it makes in the silhouette) from the front and
+    the back, where its C stands out against the background."""
+    assert seen["red"].made_out["lid"] == []
+    assert audit.judge(claim("has", role="lid"), seen["red"], seen["blue"]) is False
+    assert {0, 4} <= set(seen["red"].made_out["handle"])
+    assert audit.judge(claim("lacks", role="handle"), seen["blue"], seen["red"]) is True
 
 
 def test_proportions_compare_silhouettes(seen):
-    """The two boxes have one shape: neither is taller, wider or "tall" against the other."""
-    lidded, plain = seen["blue"], seen["red"]
-    assert audit.judge(claim("bigger", "height", direction=1), lidded, plain) is False
-    assert audit.judge(claim("bigger", "width", direction=1), plain, lidded) is False
-    assert audit.judge(claim("shape", "tall"), plain, lidded) is False
+    """A box is neither taller, wider nor "tall" against itself; the handled box is wider for its
+    height than the other by 7%, under the visible margin."""
+    lidded, handled = seen["blue"], seen["red"]
+    assert audit.judge(claim("bigger", "height", direction=1), lidded, lidded) is False
+    assert audit.judge(claim("bigger", "width", direction=1), lidded, lidded) is False
+    assert audit.judge(claim("shape", "tall"), lidded, lidded) is False
+    assert audit.judge(claim("bigger", "width", direction=1), handled, lidded) is None
 
 
 @pytest.mark.integration
