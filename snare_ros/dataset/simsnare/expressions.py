@@ -43,7 +43,9 @@ MIN_STANDING_RATIO = 0.35
 PART_SHARE_RATIO = 1.5
 # Colour shares of an object's pixels: a main colour covers at least MAIN_SHARE of them; a colour
 # under TRACE_SHARE is not there to the eye; an accent covers at least ACCENT_SHARE.
-MAIN_SHARE, TRACE_SHARE, ACCENT_SHARE, MONO_SHARE = 0.5, 0.02, 0.08, 0.97
+# under TRACE_SHARE is not there to the eye; an accent covers ACCENT_SHARE to MAX_ACCENT_SHARE; an
+# object of one colour has less than 1 - MONO_SHARE of any other.
+MAIN_SHARE, TRACE_SHARE, ACCENT_SHARE, MAX_ACCENT_SHARE, MONO_SHARE = 0.5, 0.02, 0.08, 0.3, 0.985
 WEIGHTS = {
     True: {"color": 5.0, "part_color": 1.2, "also_color": 1.5, "mono": 0.6, "not_color": 0.5, "has": 0.8,
            "count": 0.6, "lacks": 0.3, "shape": 0.8, "bigger": 0.5, "part_bigger": 0.2, "noun": 1.0},
@@ -95,8 +97,10 @@ class Claim:
             sign = self.direction if self.value == "height" else -self.direction
             return compare(obj["proportion"], other["proportion"], sign, PROPORTION_RATIO)
         if self.kind == "part_bigger":
-            mine, theirs = obj["part_share"].get(self.role, 0.0), other["part_share"].get(self.role, 0.0)
-            return compare(mine, theirs, self.direction, PART_SHARE_RATIO) if mine and theirs else None
+            if not (part_verdict(obj, self.role) and part_verdict(other, self.role)):
+                return None
+            mine, theirs = obj["part_share"][self.role], other["part_share"][self.role]
+            return compare(mine, theirs, self.direction, PART_SHARE_RATIO)
         raise ValueError(f"unknown claim kind {self.kind!r}")
 
     def to_json(self, telling: bool) -> dict:
@@ -109,10 +113,11 @@ def three_way(true: bool, false: bool) -> bool | None:
 
 
 COLOR_VERDICTS = {
-    "color": lambda share, main: three_way(main and share >= MAIN_SHARE, share < MAIN_SHARE / 2),
+    "color": lambda share, main: three_way(main and share >= MAIN_SHARE, share < 0.2),
     "not_color": lambda share, main: three_way(share < TRACE_SHARE, main and share >= MAIN_SHARE),
     "mono": lambda share, main: three_way(share >= MONO_SHARE, share < MONO_SHARE - 0.1),
-    "also_color": lambda share, main: three_way(not main and share >= ACCENT_SHARE, share < TRACE_SHARE / 2),
+    "also_color": lambda share, main: three_way(not main and ACCENT_SHARE <= share <= MAX_ACCENT_SHARE,
+                                                share < TRACE_SHARE / 2),
 }
 
 
@@ -208,7 +213,7 @@ def proposed_claims(referent: dict, distractor: dict, visual: bool) -> list[Clai
         claims += [Claim("part_bigger", role=role, direction=d) for d in (1, -1)]
     claims += [Claim("lacks", role=role, number=n) for role, n in distractor["parts"].items()
                if role not in referent["parts"] and (visual or PARTS[role][2])]
-    claims += [Claim("shape", w) for w in referent["shape"]]
+    claims += [Claim("shape", w) for w in referent["shape"] if w in SHAPE_MEASURES or w in SHAPE_OPPOSITES]
     claims += [Claim("bigger", dim, direction=d) for dim in ("height", "width") for d in (1, -1)]
     if visual:
         claims += [Claim("color", referent["color"]), Claim("not_color", distractor["color"]),

@@ -69,13 +69,14 @@ COMPARATIVES: dict[tuple[str, int], tuple[str, ...]] = {
 # ratio ("proportion") or a part role's share of its object's pixels; sign -1 means less of it.
 SHAPE_MEASURES: dict[str, tuple[str, int]] = {
     "tall": ("proportion", 1), "narrow": ("proportion", 1), "short": ("proportion", -1),
-    "squat": ("proportion", -1), "low": ("proportion", -1), "flat": ("proportion", -1),
+    "squat": ("proportion", -1), "low": ("proportion", -1), "flat": ("proportion", -1), "wide": ("proportion", -1),
     "shallow": ("proportion", -1), "deep": ("proportion", 1),
     "thick legs": ("leg", 1), "thin legs": ("leg", -1), "wide blade": ("blade", 1), "narrow blade": ("blade", -1),
     "big head": ("head", 1), "small head": ("head", -1), "tall back": ("back", 1), "low back": ("back", -1),
     "tall stand": ("stand", 1), "short stand": ("stand", -1), "thick handle": ("handle", 1),
 }
 # Words the views show to contradict a shape word (the recipe gives an object one word of each pair).
+# Shape words in neither table ("long": the views do not measure a footprint's length) are never claimed.
 OPPOSITE_PAIRS = (
     ("tall", "short"), ("tall", "squat"), ("tall", "low"), ("shallow", "deep"), ("thick legs", "thin legs"),
     ("wide blade", "narrow blade"), ("big head", "small head"), ("tall back", "low back"),
@@ -83,7 +84,7 @@ OPPOSITE_PAIRS = (
     ("round", "rectangular"), ("circular", "square"), ("circular", "rectangular"), ("cylindrical", "tapered"),
     ("cylindrical", "flared"), ("tapered", "flared"), ("narrow at the top", "wide at the top"),
     ("cone shaped shade", "cylindrical shade"), ("cone shaped shade", "dome shade"),
-    ("cylindrical shade", "dome shade"), ("long", "square"), ("thin", "thick"), ("curved top", "flat top"),
+    ("cylindrical shade", "dome shade"), ("thin", "thick"), ("curved top", "flat top"),
     ("straight", "curved"), ("straight", "bulging"), ("straight", "tapered"), ("straight", "flared"),
 )
 SHAPE_OPPOSITES: dict[str, frozenset[str]] = {

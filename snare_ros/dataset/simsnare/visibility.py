@@ -3,8 +3,10 @@ and its proportions, measured on the rendered segmentation so that expressions c
 person looking at the views could check.
 
 A part can be made out in a view when it covers enough pixels there and most of its outline is an
-edge one can see: against the background, or against a part of another colour. A lid the colour of
-its pot, or a drawer the colour of its cabinet, has no such outline and does not count as shown.
+edge one can see: against the background (for parts that stand out of the object, not those lying on
+its surface), or against a part of another colour. A lid the colour of its jar, or a drawer the colour
+of its cabinet, has no such outline and does not count as shown; parts of one role that run together
+without an edge cannot be counted apart.
 """
 
 from __future__ import annotations
@@ -17,8 +19,16 @@ import numpy as np
 from snare_ros.sim.objects import PALETTE, ObjectModel
 
 MIN_PART_PIXELS = 12
+# A part smaller than this share of the object's pixels in a view is a speck, whatever the resolution.
+MIN_OBJECT_SHARE = 0.005
 MIN_SHARE_OF_BEST_VIEW = 0.3
 MIN_EDGE_SHARE = 0.6
+# Parts that lie on their object's surface: a person tells them from it only by colour, never by the
+# outline they add (a black lid on a black jar looks like the jar's top).
+FLUSH_ROLES = frozenset({"lid", "label", "stripe", "door", "drawer", "screen", "grille", "slot", "back_panel",
+                         "saucer", "cushion", "shelf", "cone", "button", "dial", "latch"})
+# Parts of one role whose borders with each other are longer than this (pixels) in a view run together there.
+MAX_TOUCHING_BORDER = 2
 # CIE76 distance between two palette colours above which their border is an edge a person sees.
 MIN_COLOR_CONTRAST = 20.0
 # A part or colour claim needs this many views that show it.
@@ -91,15 +101,34 @@ class Look:
         return Look(**{k: entry[k] for k in Look.__dataclass_fields__})
 
 
+def contrasting(model: ObjectModel) -> np.ndarray:
+    """(parts, parts + 1): is the border of part k with part j (the last column: the background) an edge
+    one sees? Flush parts have no edge against the background."""
+    colors = [part.color for part in model.parts]
+    return np.array([[color_distance(a.color, b) >= MIN_COLOR_CONTRAST for b in colors] + [a.role not in FLUSH_ROLES]
+                     for a in model.parts])
+
+
 def parts_made_out(model: ObjectModel, measures: list[ViewMeasure]) -> np.ndarray:
     """(views, parts): can the part be made out in the view?"""
-    colors = [part.color for part in model.parts]
-    edge = np.array([[color_distance(a, b) >= MIN_COLOR_CONTRAST for b in colors] + [True] for a in colors])
+    edge = contrasting(model)
     pixels = np.stack([m.part_pixels for m in measures])
     outline = np.stack([m.contact.sum(axis=1) for m in measures])
     edges = np.stack([(m.contact * edge).sum(axis=1) for m in measures])
-    big_enough = (pixels >= MIN_PART_PIXELS) & (pixels >= MIN_SHARE_OF_BEST_VIEW * pixels.max(axis=0, keepdims=True))
+    big_enough = (pixels >= MIN_PART_PIXELS) & (pixels >= MIN_OBJECT_SHARE * pixels.sum(axis=1, keepdims=True)) \
+        & (pixels >= MIN_SHARE_OF_BEST_VIEW * pixels.max(axis=0, keepdims=True))
     return big_enough & (edges >= MIN_EDGE_SHARE * np.maximum(outline, 1))
+
+
+def run_together(model: ObjectModel, measures: list[ViewMeasure], columns: list[int]) -> np.ndarray:
+    """(views,): do two of these parts (one role) share a border without an edge in the view?"""
+    edge = contrasting(model)
+    joined = np.zeros(len(measures), bool)
+    for i, a in enumerate(columns):
+        for b in columns[i + 1:]:
+            if not edge[a, b]:
+                joined |= np.array([m.contact[a, b] > MAX_TOUCHING_BORDER for m in measures])
+    return joined
 
 
 def look(model: ObjectModel, measures: list[ViewMeasure]) -> Look:
@@ -110,8 +139,9 @@ def look(model: ObjectModel, measures: list[ViewMeasure]) -> Look:
     for role in model.attributes["parts"]:
         columns = [k for k, part in enumerate(model.parts) if part.role == role]
         shown[role] = [int(v) for v in np.nonzero(seen[:, columns].any(axis=1))[0]]
-        countable[role] = [int(v) for v in np.nonzero(seen[:, columns].all(axis=1))[0]]
-        seen_count[role] = int(seen[:, columns].sum(axis=1).max())
+        apart = seen[:, columns] & ~run_together(model, measures, columns)[:, None]
+        countable[role] = [int(v) for v in np.nonzero(apart.all(axis=1))[0]]
+        seen_count[role] = int(apart.sum(axis=1).max())
         share = pixels[:, columns].sum(axis=1) / totals
         part_share[role] = round(float(share[shown[role]].max()), 4) if shown[role] else 0.0
     by_color: dict[str, float] = {}
