@@ -28,7 +28,7 @@ FOLD_OF_FAMILY = {"drinkware": "val", "storage": "test", "tools": "test"}
 FOLD_SHARES = {"train": 0.7, "val": 0.1, "test": 0.2}
 CROSS_CATEGORY_RATE = 0.04
 EXPRESSIONS_PER_TYPE = 3
-DISTRACTOR_TRIES = 4
+DISTRACTOR_TRIES = 8
 PROGRESS_FILE = "rendered.jsonl"
 # Version 2: claims checked against what the rendered views show; features, checkpoints and renders
 # of another version are refused.
