@@ -8,7 +8,8 @@ Build it with `python -m snare_ros.dataset.simsnare [--preset tiny|medium|defaul
   Unlike the real test fold, SimSNARE's test records keep "ans" and "visual".
 - views/<object id>-<k>.png: RGB crops (square_crop style, image_size square, 224 by default) for
   k = 6..13 = view 0..7 (snare_format.view_key); view i has the camera at azimuth i*45 degrees around
-  the object, view 0 at its canonical front (+x), elevation 30-55 degrees, 0.4-0.55 m away.
+  the object, view 0 at its canonical front (+x), elevation 35-82 degrees, 0.4-0.55 m away, aimed 4-11 cm
+  beside the object as the robot's camera is (render.ViewCamera).
 - {fold}_claims.json: aligned with {fold}.json, the claims of each record's expression ({"kind", "value",
   "role", "number", "direction", "telling"}; expressions.Claim), telling marking those the views show
   false of the other object.
