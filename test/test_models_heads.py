@@ -7,6 +7,7 @@ from fixtures.synthetic import synthetic_snare
 
 from snare_ros.models.heads import LagorHead, MatchHead, ZeroShotHead, build_head, normalise
 from snare_ros.models.training.loop import RunSpec, TrainConfig, evaluate, train_head
+from snare_ros.models.training.phenomena import PHENOMENA
 from snare_ros.models.training.report import summarise, welch_tests
 from snare_ros.models.training.train import load_config, parse_seeds
 
@@ -41,7 +42,9 @@ def test_match_learns_beyond_chance_and_lagor_estimates_views(folds):
     config = TrainConfig(epochs=3)
     match = train_head(RunSpec("MATCH two", "match", "two", "max"), folds, config, seed=0, progress=False)
     assert match.val.metrics["all"] > 60
-    assert set(match.val.metrics) == {"all", "visual", "blind"}
+    splits = {"all", "visual", "blind"}
+    assert splits <= set(match.val.metrics) and set(match.val.metrics) - splits <= {
+        f"{p}{n}" for p in PHENOMENA for n in ("", " n")}
     lagor = train_head(RunSpec("LaGOR two", "lagor", "two", "max"), folds, TrainConfig(epochs=3, lr_lagor=1e-3),
                        seed=0, progress=False)
     assert lagor.val.metrics["view_exact"] > 30  # chance is 12.5
