@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import torch
 
+from snare_ros.dataset.simsnare.generate import DATASET_VERSION
 from snare_ros.models import DEFAULT_CHECKPOINT, CheckpointError, load_grounding_model
 from snare_ros.models.checkpoint import read_checkpoint, save_checkpoint
 from snare_ros.models.encoders import MiniLMCNNEncoder
@@ -42,6 +43,7 @@ def checkpoint(saved):
 def test_shipped_default_loads_every_head():
     assert DEFAULT_CHECKPOINT.is_file()
     meta, _ = read_checkpoint(DEFAULT_CHECKPOINT)
+    assert meta["dataset_version"] == DATASET_VERSION and meta["heads"]["match"]["views"] == "two"
     for head in ("zero-shot", "match", "lagor"):
         model = load_grounding_model(head=head)
         assert model.head_kind == head and model.meta == meta
