@@ -46,13 +46,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pybullet as p
 from scipy.stats import binomtest
 from tqdm import tqdm
 
-import snare_ros.dataset.simsnare.render as render_module
-from snare_ros.constants import NUM_VIEWS
-from snare_ros.crops import BACKGROUND_RGB
+from snare_ros.crops import BACKGROUND_RGB, square_crop
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
 from snare_ros.dataset.snare_format import load_records, view_key
 from snare_ros.sim.objects import PALETTE, ObjectModel
@@ -106,45 +103,14 @@ class View:
         return lab(self.rgb)
 
 
-class Recorder:
-    """Stands in for the pybullet module and for square_crop inside render.py while ViewRenderer
-    renders, keeping each image's segmentation and how it was cropped: the labels then come from the
-    very render, and the very crop, that make the dataset's views."""
-
-    def __init__(self) -> None:
-        self.images: list[tuple] = []
-        self.crops: list[tuple[np.ndarray, int, dict]] = []
-        self.square_crop = render_module.square_crop
-
-    def __getattr__(self, name: str):
-        return getattr(p, name)
-
-    def getCameraImage(self, *args, **kwargs):  # noqa: N802 (pybullet's name)
-        image = p.getCameraImage(*args, **kwargs)
-        self.images.append(image)
-        return image
-
-    def crop(self, rgb: np.ndarray, mask: np.ndarray, size: int, **kwargs) -> np.ndarray:
-        self.crops.append((mask, size, kwargs))
-        return self.square_crop(rgb, mask, size, **kwargs)
-
-
 def render_views(renderer: ViewRenderer, model: ObjectModel, camera: ViewCamera) -> list[View]:
-    recorder = Recorder()
-    render_module.p, render_module.square_crop = recorder, recorder.crop
-    try:
-        crops = renderer.render(model, camera).crops
-    finally:
-        render_module.p, render_module.square_crop = p, recorder.square_crop
-    if not len(recorder.images) == len(recorder.crops) == NUM_VIEWS:
-        raise RuntimeError(f"ViewRenderer took {len(recorder.images)} images and {len(recorder.crops)} crops "
-                           f"for {NUM_VIEWS} views")
+    """The dataset's own render of the object's views, with each view's part labels carried through the
+    very crop that made the view."""
+    rendered = renderer.render(model, camera)
     views = []
-    for crop, image, (mask, size, kwargs) in zip(crops, recorder.images, recorder.crops, strict=True):
-        width, height, seg = image[0], image[1], np.asarray(image[4], np.int64)
-        labels = np.where(mask, seg.reshape(height, width) >> 24, -1)
-        coverage = part_coverage(labels, len(model.parts), partial(recorder.square_crop, mask=mask, size=size,
-                                                                   **kwargs))
+    for crop, labels in zip(rendered.crops, rendered.labels, strict=True):
+        crop_of = partial(square_crop, mask=labels >= 0, size=renderer.image_size)
+        coverage = part_coverage(labels, len(model.parts), crop_of)
         views.append(View(crop, np.where(coverage.sum(axis=0) >= 0.5, coverage.argmax(axis=0), -1),
                           coverage.max(axis=0) >= 0.95))
     return views

@@ -73,10 +73,12 @@ class ViewCamera:
 @dataclass(frozen=True)
 class ObjectViews:
     """crops[i] is view i (camera at azimuth i*45 degrees, 0 = front); measures[i] is what view i
-    shows of each part (pixels, what it touches, the silhouette's box)."""
+    shows of each part (pixels, what it touches, the silhouette's box); labels[i] is view i's rendered
+    window with the part index per pixel (-1 off the object): crops[i] is square_crop of its mask."""
 
     crops: list[np.ndarray]
     measures: list[ViewMeasure]
+    labels: list[np.ndarray]
 
     @property
     def part_pixels(self) -> np.ndarray:
@@ -146,7 +148,7 @@ class ViewRenderer:
         view = p.computeViewMatrix(eye.tolist(), aim.tolist(), [0, 0, 1])
         left, top, width, height = self.window(eye, aim, target, radius)
         projection = self.projection(left, top, width, height)
-        crops, measures = [], []
+        crops, measures, labels = [], [], []
         for i in range(NUM_VIEWS):
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
             # azimuth i*45 in the object's frame.
@@ -162,8 +164,9 @@ class ViewRenderer:
             if on[0].any() or on[-1].any() or on[:, 0].any() or on[:, -1].any():
                 raise RuntimeError(f"{model.object_id} view {i} runs off the rendered window")
             crops.append(square_crop(rgb, on, self.image_size))
-            measures.append(measure_view(np.where(on, seg >> 24, -1), len(model.parts)))
-        return ObjectViews(crops, measures)
+            labels.append(np.where(on, seg >> 24, -1).astype(np.int16))
+            measures.append(measure_view(labels[-1], len(model.parts)))
+        return ObjectViews(crops, measures, labels)
 
 
 def turning_sphere(model: ObjectModel) -> tuple[np.ndarray, float]:
