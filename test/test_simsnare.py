@@ -24,7 +24,14 @@ from snare_ros.dataset.simsnare.generate import (
 )
 from snare_ros.dataset.simsnare.language import COLOR_WORDS
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
-from snare_ros.dataset.simsnare.visibility import Look, color_distance, measure_view, parts_made_out, run_together
+from snare_ros.dataset.simsnare.visibility import (
+    Look,
+    color_distance,
+    contrasting,
+    measure_view,
+    parts_made_out,
+    run_together,
+)
 from snare_ros.dataset.snare_format import load_records, view_key
 from snare_ros.sim.objects import PALETTE, build_object, spawn_object
 from snare_ros.sim.objects.catalogue import load_object
@@ -117,13 +124,13 @@ def test_a_part_the_colour_of_what_it_sits_on_cannot_be_made_out():
                                                                    and color_distance(c, model.parts[0].color) > 40),
                                                               True)):
         model.parts[1].color = color
-        assert parts_made_out(model, measures)[:, 1].all() == made_out
+        assert parts_made_out(model, measures, contrasting(model))[:, 1].all() == made_out
     labels[12:20, 12:20] = 0
     labels[12:20, 33:50] = 1  # a handle sticking out of the body: its outline is mostly against the background
     model.parts[1].color = model.parts[0].color
-    assert parts_made_out(model, [measure_view(labels, 2)] * NUM_VIEWS)[:, 1].all()
+    assert parts_made_out(model, [measure_view(labels, 2)] * NUM_VIEWS, contrasting(model))[:, 1].all()
     model.parts[1].role = "lid"  # a lid the body's colour looks like the body's top, however it stands out
-    assert not parts_made_out(model, [measure_view(labels, 2)] * NUM_VIEWS)[:, 1].any()
+    assert not parts_made_out(model, [measure_view(labels, 2)] * NUM_VIEWS, contrasting(model))[:, 1].any()
 
 
 def test_parts_of_one_role_that_run_together_cannot_be_counted():
@@ -132,9 +139,9 @@ def test_parts_of_one_role_that_run_together_cannot_be_counted():
     labels = np.full((30, 60), -1)
     labels[5:25, 10:20], labels[5:25, 20:30] = legs
     measures = [measure_view(labels, len(model.parts))] * NUM_VIEWS
-    assert run_together(model, measures, legs).all()
+    assert run_together(measures, legs, contrasting(model)).all()
     labels[5:25, 20] = -1
-    assert not run_together(model, [measure_view(labels, len(model.parts))] * NUM_VIEWS, legs).any()
+    assert not run_together([measure_view(labels, len(model.parts))] * NUM_VIEWS, legs, contrasting(model)).any()
 
 
 def test_claims_need_a_visible_margin_over_the_other_object():

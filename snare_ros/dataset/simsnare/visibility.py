@@ -11,6 +11,7 @@ without an edge cannot be counted apart.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -72,6 +73,7 @@ def measure_view(labels: np.ndarray, n_parts: int) -> ViewMeasure:
     return ViewMeasure(pixels, contact, box)
 
 
+@functools.cache
 def color_distance(first: str, second: str) -> float:
     lab = cv2.cvtColor(np.array([[PALETTE[first], PALETTE[second]]], np.float32) / 255, cv2.COLOR_RGB2LAB)[0]
     return float(np.linalg.norm(lab[0] - lab[1]))
@@ -109,9 +111,8 @@ def contrasting(model: ObjectModel) -> np.ndarray:
                      for a in model.parts])
 
 
-def parts_made_out(model: ObjectModel, measures: list[ViewMeasure]) -> np.ndarray:
-    """(views, parts): can the part be made out in the view?"""
-    edge = contrasting(model)
+def parts_made_out(model: ObjectModel, measures: list[ViewMeasure], edge: np.ndarray) -> np.ndarray:
+    """(views, parts): can the part be made out in the view? edge: contrasting(model)."""
     pixels = np.stack([m.part_pixels for m in measures])
     outline = np.stack([m.contact.sum(axis=1) for m in measures])
     edges = np.stack([(m.contact * edge).sum(axis=1) for m in measures])
@@ -120,9 +121,9 @@ def parts_made_out(model: ObjectModel, measures: list[ViewMeasure]) -> np.ndarra
     return big_enough & (edges >= MIN_EDGE_SHARE * np.maximum(outline, 1))
 
 
-def run_together(model: ObjectModel, measures: list[ViewMeasure], columns: list[int]) -> np.ndarray:
-    """(views,): do two of these parts (one role) share a border without an edge in the view?"""
-    edge = contrasting(model)
+def run_together(measures: list[ViewMeasure], columns: list[int], edge: np.ndarray) -> np.ndarray:
+    """(views,): do two of these parts (one role) share a border without an edge in the view?
+    edge: contrasting(model)."""
     joined = np.zeros(len(measures), bool)
     for i, a in enumerate(columns):
         for b in columns[i + 1:]:
@@ -132,14 +133,15 @@ def run_together(model: ObjectModel, measures: list[ViewMeasure], columns: list[
 
 
 def look(model: ObjectModel, measures: list[ViewMeasure]) -> Look:
-    seen = parts_made_out(model, measures)
+    edge = contrasting(model)
+    seen = parts_made_out(model, measures, edge)
     pixels = np.stack([m.part_pixels for m in measures]).astype(float)
     totals = np.maximum(pixels.sum(axis=1), 1)
     shown, countable, seen_count, part_share = {}, {}, {}, {}
     for role in model.attributes["parts"]:
         columns = [k for k, part in enumerate(model.parts) if part.role == role]
         shown[role] = [int(v) for v in np.nonzero(seen[:, columns].any(axis=1))[0]]
-        apart = seen[:, columns] & ~run_together(model, measures, columns)[:, None]
+        apart = seen[:, columns] & ~run_together(measures, columns, edge)[:, None]
         countable[role] = [int(v) for v in np.nonzero(apart.all(axis=1))[0]]
         seen_count[role] = int(apart.sum(axis=1).max())
         share = pixels[:, columns].sum(axis=1) / totals
