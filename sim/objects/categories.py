@@ -10,7 +10,7 @@ import numpy as np
 
 from . import furniture, misc, vessels
 from .builder import ALL_COLORS, FURNITURE_COLORS, Builder
-from .checks import look_faults
+from .checks import check_look, look_faults
 from .model import ObjectModel
 
 Recipe = Callable[[Builder], None]
@@ -49,7 +49,8 @@ def build_object(category: str, seed: int) -> ObjectModel:
     """The object of this category and seed; the same arguments always give the same object.
 
     A draw that does not look like its category (checks.LOOKS: a recipe's ranges sometimes meet at a
-    boundary) is drawn again from a generator of its own, up to REDRAWS times, then ValueError."""
+    boundary) is drawn again from a generator of its own, up to REDRAWS times; ValueError (check_look)
+    where the last draw still does not."""
     if category not in CATEGORIES:
         raise KeyError(f"unknown category {category!r}; known: {', '.join(sorted(CATEGORIES))}")
     recipe, palette = CATEGORIES[category]
@@ -58,7 +59,7 @@ def build_object(category: str, seed: int) -> ObjectModel:
         builder = Builder(rng, palette)
         recipe(builder)
         model = builder.finish(object_id(category, seed), category, seed)
-        faults = look_faults(model)
-        if not faults:
-            return model
-    raise ValueError(f"{model.object_id} does not look like a {category} in {REDRAWS + 1} draws: {'; '.join(faults)}")
+        if not look_faults(model):
+            break
+    check_look(model)
+    return model
