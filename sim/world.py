@@ -109,6 +109,8 @@ class SimWorld:
         self.objects: dict[str, int] = {}
         self.scene = Scene()
         self._trajectory: list[np.ndarray] = []
+        self._stopped = threading.Event()
+        self._stopped.set()
         self.stopped_at = 0.0  # system-clock time the last motion ended: frames after it show where it went
         self.stopped_sim_time = 0.0
 
@@ -170,12 +172,18 @@ class SimWorld:
                     self.panda.command(self._trajectory.pop(0))
                     if not self._trajectory:
                         self.stopped_at, self.stopped_sim_time = time.time(), self.sim_time + 1.0 / PHYSICS_HZ
+                        self._stopped.set()
                 p.stepSimulation(physicsClientId=self.client)
                 self.sim_time += 1.0 / PHYSICS_HZ
 
     @property
     def moving(self) -> bool:
         return bool(self._trajectory)
+
+    def wait_stopped(self, timeout: float) -> bool:
+        """Block until a motion in progress ends (True) or timeout seconds pass (False): whoever waits for
+        the arm learns of its stop at once, not at its next poll."""
+        return self._stopped.wait(timeout)
 
     def joints(self) -> np.ndarray:
         with self.lock:
@@ -231,6 +239,7 @@ class SimWorld:
     def start_motion(self, waypoints: list[np.ndarray]) -> None:
         with self.lock:
             self._trajectory = list(waypoints) + [waypoints[-1]] * (PHYSICS_HZ // 2)
+            self._stopped.clear()
 
     def move_camera(self, camera_goal: Pose) -> MoveResult:
         """Plan and execute a move synchronously (library use; the arm node steps on the clock instead)."""

@@ -169,7 +169,7 @@ class ArmNode(Node):
                 goal_handle.publish_feedback(MoveToVantage.Feedback(
                     progress=float(np.clip(1.0 - remaining / start_distance, 0.0, 1.0)),
                     distance_remaining=remaining))
-            time.sleep(FEEDBACK_PERIOD)
+            self.world.wait_stopped(FEEDBACK_PERIOD)
         return "done"
 
     def on_referent(self, msg: GroundingResult) -> None:

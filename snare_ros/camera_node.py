@@ -18,7 +18,7 @@ from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.world import SimWorld
 
-MOTION_POLL_S = 0.01  # how often a paused camera checks whether the arm has stopped
+MOTION_POLL_S = 0.01  # the longest a paused camera waits for the arm to stop before it checks again
 OPTICAL_FRAME = "wrist_camera_optical_frame"
 WORLD_FRAME = "world"
 
@@ -73,7 +73,7 @@ class CameraNode(Node):
         while not self.stopping:
             if self.world.moving and not self.settings.value.stream_while_moving:  # the first frame comes once it stops
                 due = time.monotonic()
-                self.wake.wait(MOTION_POLL_S)
+                self.world.wait_stopped(MOTION_POLL_S)
             elif time.monotonic() < due:
                 self.wake.wait(due - time.monotonic())
             else:
