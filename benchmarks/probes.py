@@ -47,19 +47,17 @@ from sklearn.preprocessing import StandardScaler
 from threadpoolctl import threadpool_limits
 
 from snare_ros.constants import NUM_VIEWS
-from snare_ros.crops import BACKGROUND_RGB
 from snare_ros.dataset.simsnare.expressions import article
 from snare_ros.dataset.simsnare.language import COMPARATIVES, COUNTABLE, NOUNS, NUMBER_WORDS, PARTS
 from snare_ros.dataset.snare_format import view_key
 from snare_ros.models import load_grounding_model
-from snare_ros.models.encoders import MiniLMCNNEncoder, SmallImageNet, minilm_embeddings
+from snare_ros.models.encoders import MiniLMCNNEncoder, SmallImageNet, colour_histograms, minilm_embeddings
 from snare_ros.models.training.contrastive import load_view_images
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
 HELD_OUT_PERCENT = 30
 BOOTSTRAP = 300
 PIXEL_SIDE = 16
-HISTOGRAM_BINS = 6  # per RGB channel
 BATCH = 256
 PROBE_C = 1.0
 PROBE_ITERATIONS = 300
@@ -222,9 +220,9 @@ def view_tasks(train: list[dict], test: list[dict], minimum: int) -> list[ViewTa
 
 
 def cnn_features(net: SmallImageNet, images: torch.Tensor) -> tuple[Features, Features]:
-    """(before the projection [N, 1024], the projection's output [N, 512]) in one pass."""
+    """(the read-out's input: conv features and colour histograms [N, 2104], its output [N, 512]) in one pass."""
     captured: list[torch.Tensor] = []
-    hook = net.net[-1].register_forward_hook(lambda module, inputs, output: captured.append(inputs[0]))
+    hook = net.readout.register_forward_hook(lambda module, inputs, output: captured.append(inputs[0]))
     try:
         with torch.no_grad():
             projected = torch.cat([net(b) for b in images.split(BATCH)])
@@ -234,12 +232,9 @@ def cnn_features(net: SmallImageNet, images: torch.Tensor) -> tuple[Features, Fe
 
 
 def colour_histogram(image: np.ndarray) -> Features:
-    """Square roots of the shares of the object's pixels (not the flat background) per RGB bin: which
-    colours a crop shows, wherever they are, so a probe on it bounds what this resolution keeps of colour."""
-    pixels = image.reshape(-1, 3)
-    pixels = pixels[np.any(pixels != BACKGROUND_RGB, axis=1)].astype(np.int64) * HISTOGRAM_BINS // 256
-    counts = np.bincount(pixels @ [HISTOGRAM_BINS ** 2, HISTOGRAM_BINS, 1], minlength=HISTOGRAM_BINS ** 3)
-    return np.sqrt(counts / max(1, len(pixels))).astype(np.float32)
+    """Square roots of the encoder's colour histograms (encoders.colour_histograms) of one crop: which
+    colours it shows and in which quadrant, so a probe on it bounds what this resolution keeps of colour."""
+    return np.sqrt(colour_histograms(torch.from_numpy(np.ascontiguousarray(image))[None])[0].numpy())
 
 
 def full_size_histograms(views_dir: Path, ids: list[str]) -> Features:
@@ -494,10 +489,7 @@ def text_tasks(rng: np.random.Generator, limit: int) -> list[TextTask]:
 
 def text_features(encoder: MiniLMCNNEncoder, sentences: list[str]) -> dict[str, Features]:
     """Per neural text encoder, [T, D] features (bag of words is fitted per task, on its fit rows)."""
-    with torch.no_grad():
-        pooled = minilm_embeddings(sentences)
-        projected = encoder.eval().project_text(pooled)
-    return {"minilm": pooled.numpy(), "minilm+proj": projected.numpy()}
+    return {"minilm": minilm_embeddings(sentences).numpy(), "minilm+proj": encoder.encode_text(sentences)}
 
 
 def bag_of_words(task: TextTask) -> Features:

@@ -38,14 +38,6 @@ def test_balanced_accuracy_and_its_interval():
     assert 0 < lo < score < hi < 1
 
 
-def test_colour_histogram_ignores_the_background():
-    image = np.full((8, 8, 3), probes.BACKGROUND_RGB, np.uint8)
-    image[:2] = (200, 30, 30)
-    image[2:3] = (35, 70, 200)
-    shares = probes.colour_histogram(image) ** 2
-    assert np.count_nonzero(shares) == 2 and np.isclose(shares.sum(), 1.0) and np.isclose(shares.max(), 2 / 3)
-
-
 def test_text_pairs_differ_in_the_probed_fact_and_hold_out_words():
     rng = np.random.default_rng(0)
     tasks = {t.name: t for t in probes.text_tasks(rng, 20)}

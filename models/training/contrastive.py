@@ -23,7 +23,7 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.snare_format import view_key
 
-from ..encoders import MiniLMCNNEncoder, minilm_embeddings, resize_crops
+from ..encoders import MiniLMCNNEncoder, PhraseTable, minilm_embeddings, resize_crops
 
 
 @dataclass(frozen=True)
@@ -137,9 +137,8 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     torch.manual_seed(seed)
     generator = torch.Generator().manual_seed(seed)
     captions = CaptionSet.build(objects, config.captions_per_view, np.random.default_rng(seed))
-    unique = sorted(set(captions.texts))
-    text_row = {t: i for i, t in enumerate(unique)}
-    sentence = minilm_embeddings(unique, progress=progress)[torch.tensor([text_row[t] for t in captions.texts])]
+    table = PhraseTable(captions.texts)
+    phrase_embeddings = minilm_embeddings(table.phrases, progress=progress)
     categories = sorted({obj["category"] for obj in objects})
     category_of = torch.tensor([categories.index(obj["category"]) for obj in objects])
     flat_images = torch.from_numpy(images).flatten(0, 1)
@@ -156,7 +155,7 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
             rows = torch.stack([options[torch.randint(len(options), (1,), generator=generator)][0]
                                 for options in (captions.captions_of_image[i] for i in members.tolist())])
             positive = true_of(captions.caption_facts[rows], captions.image_facts[members])
-            loss = contrastive_loss(encoder.project_text(sentence[rows]),
+            loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings),
                                     encoder.image_net(shifted(flat_images[members], config.max_shift, generator)),
                                     scale, positive)
             optimiser.zero_grad()
