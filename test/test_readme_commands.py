@@ -124,7 +124,7 @@ RULES = [
          why="15 minutes / hours of rendering: the tiny preset is their smallest size"),
     Rule(r"^\.venv/bin/python -m snare_ros\.dataset\.simsnare --preset tiny ", "run", {"--out": "{tiny}"}),
     Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.train .*--ship ", "help",
-         why="35 minutes and it replaces the shipped model; test_models_pipeline.py runs the same CLI end to end "
+         why="an hour and it replaces the shipped model; test_models_pipeline.py runs the same CLI end to end "
              "on a synthetic SimSNARE"),
     Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.train --config config/models/snare\.yaml", "needs-data",
          why="real SNARE's feature files, placed under data/snare by hand"),
