@@ -81,7 +81,3 @@ def split_negation(text: str) -> tuple[str, list[str]]:
         return text, []
     remainder = " ".join(w for w in kept if w not in (",", ";", ".", "!", "?")).strip()
     return remainder or GENERIC_REMAINDER, negated
-
-
-def has_negation(text: str) -> bool:
-    return bool(split_negation(text)[1])

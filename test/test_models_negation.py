@@ -6,7 +6,7 @@ import torch
 
 from snare_ros.models.encoders import MiniLMCNNEncoder, PhraseTable
 from snare_ros.models.heads import normalise
-from snare_ros.models.negation import has_negation, split_negation
+from snare_ros.models.negation import split_negation
 
 
 @pytest.mark.parametrize(("text", "kept", "negated"), [
@@ -29,7 +29,6 @@ def test_negated_phrases_are_split_off_at_clause_boundaries(text, kept, negated)
 @pytest.mark.parametrize("text", ["the red mug", "the knotted one", "Nothing to see", "no", "", "notebook"])
 def test_text_without_a_negated_phrase_is_kept_whole(text):
     assert split_negation(text) == (text, [])
-    assert not has_negation(text)
 
 
 def test_a_table_shares_phrases_and_signs_them():
