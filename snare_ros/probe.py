@@ -21,6 +21,10 @@ from std_srvs.srv import Trigger
 
 from snare_ros import qos
 
+# A service's response to a client it has not matched yet is dropped ("failed to send response (timeout)"
+# in the server's log), so an idempotent request is sent again after this long without a reply.
+RESEND_S = 5.0
+
 
 class Probe:
     """A node in the test process that subscribes, calls services and actions, and spins while waiting."""
@@ -48,6 +52,18 @@ class Probe:
         self.spin_until(future.done, timeout, what)
         return future.result()
 
+    def call_idempotent(self, client, request, timeout: float, what: str):
+        """The reply to a request that may be sent twice, sent again every RESEND_S until one comes."""
+        deadline = time.monotonic() + timeout
+        while True:
+            future = client.call_async(request)
+            try:
+                return self.wait_future(future, min(RESEND_S, deadline - time.monotonic()), what)
+            except TimeoutError:
+                client.remove_pending_request(future)
+                if time.monotonic() >= deadline:
+                    raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}") from None
+
     def set_parameters(self, node: str, timeout: float = 30.0, **values) -> None:
         """Set parameters of another node through its set_parameters service; raise if it refuses."""
         if node not in self.parameter_clients:
@@ -56,7 +72,7 @@ class Probe:
         self.spin_until(client.service_is_ready, timeout, f"{node}/set_parameters")
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
-        reply = self.wait_future(client.call_async(request), timeout, f"{node} to set {sorted(values)}")
+        reply = self.call_idempotent(client, request, timeout, f"{node} to set {sorted(values)}")
         refused = [r.reason for r in reply.results if not r.successful]
         if refused:
             raise ValueError(f"{node} refused {sorted(values)}: {'; '.join(refused)}")
@@ -100,16 +116,9 @@ class PipelineClient(Probe):
         return {o["name"]: o for o in json.loads(self.truth[-1].data)["objects"]}
 
     def reset_segmenter(self, timeout: float = 60.0) -> None:
-        """Make the segmenter forget its ids, asking again every 5 s until it answers: a request can be lost
-        while discovery catches up with a restarted node."""
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                self.wait_future(self.segmenter_reset.call_async(Trigger.Request()), 5, "the segmenter's reset")
-                return
-            except TimeoutError:
-                if time.monotonic() > deadline:
-                    raise
+        """Make the segmenter forget its ids (asked again until it answers: discovery may be catching up
+        with a restarted node)."""
+        self.call_idempotent(self.segmenter_reset, Trigger.Request(), timeout, "the segmenter's reset")
 
     def send(self, *expressions: str, num_views: int = 0, view_policy: str = "") -> list:
         """Send a goal per expression at once (settings 0 / "": the grounder's); their goal handles, accepted."""
