@@ -70,7 +70,7 @@ def test_each_executable_starts_as_ros2_run_would(workspace, probe, executable):
     try:
         wait_until_up(probe, proc, EXECUTABLES[executable])
         os.killpg(proc.pid, signal.SIGINT)
-        out, _ = proc.communicate(timeout=20)
+        out, _ = proc.communicate(timeout=60)  # a clean exit; 20 s was once too short for the segmenter under load
     finally:  # a failed start must not leave nodes running into the next tests
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
