@@ -29,24 +29,26 @@ GENERIC_REMAINDER = "the object"
 TOKEN = re.compile(r"\w+(?:'\w+)?|[,;.!?]")
 
 
+CUE_WORDS = tuple(cue.split() for cue in CUES)
+
+
 def _cue_at(words: list[str], i: int) -> int:
-    """Length in words of the cue phrase starting at words[i], 0 where none does."""
-    for cue in CUES:
-        parts = cue.split()
-        if [w.lower() for w in words[i:i + len(parts)]] == parts:
+    """Length in words of the cue phrase starting at words[i] (lower-cased words), 0 where none does."""
+    for parts in CUE_WORDS:
+        if words[i:i + len(parts)] == parts:
             return len(parts)
     return 0
 
 
 def _scope_end(words: list[str], start: int) -> int:
-    """Index one past the negated scope that begins at words[start]."""
+    """Index one past the negated scope that begins at words[start] (lower-cased words)."""
     i = start
     while i < len(words):
-        word = words[i].lower()
+        word = words[i]
         if word in HARD_BREAKS or (i > start and _cue_at(words, i)):
             return i
         if word in ("and", "or") and i + 1 < len(words) and \
-                (words[i + 1].lower() in CLAUSE_OPENERS or words[i + 1].isdigit() or _cue_at(words, i + 1)):
+                (words[i + 1] in CLAUSE_OPENERS or words[i + 1].isdigit() or _cue_at(words, i + 1)):
             return i
         if i > start and word in ("that", "which", "whose"):
             return i
@@ -57,22 +59,23 @@ def _scope_end(words: list[str], start: int) -> int:
 def split_negation(text: str) -> tuple[str, list[str]]:
     """(what the expression says is there, [each phrase it says is not]); no negation -> (text, [])."""
     words = TOKEN.findall(text)
+    lowered = [w.lower() for w in words]
     kept: list[str] = []
     negated: list[str] = []
     i = 0
     while i < len(words):
-        cue = _cue_at(words, i)
+        cue = _cue_at(lowered, i)
         if not cue:
             kept.append(words[i])
             i += 1
             continue
-        end = _scope_end(words, i + cue)
+        end = _scope_end(lowered, i + cue)
         scope = words[i + cue:end]
         while scope and scope[0].lower() in DETERMINERS:
             scope = scope[1:]
         if scope:
             negated.append(" ".join(scope))
-        while end < len(words) and words[end].lower() in JOINERS:
+        while end < len(words) and lowered[end] in JOINERS:
             end += 1
         i = end
         while kept and kept[-1].lower() in JOINERS | {"with", "that", "which"}:
