@@ -24,13 +24,14 @@ from pathlib import Path
 import numpy as np
 import rclpy
 import torch
+from geometry_msgs.msg import Point
 
 from snare_ros.crops import DEFAULT_CROP_SIZE
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.demo import ensure_dataset, plan_scenes, write_scene
 from snare_ros.launcher import ProcessGroup, config_dir
 from snare_ros.models import load_grounding_model
-from snare_ros.probe import PipelineClient
+from snare_ros.probe import PipelineClient, nearest_object
 from snare_ros.referent import ReferentSelector, SelectorConfig
 from snare_ros.robots.sim_robot import RobotTimes, SimRobot
 from snare_ros.ros_io import stamp_seconds, timings_of
@@ -76,7 +77,10 @@ def in_process(requests: list[tuple[Path, str]]) -> list[dict]:
         timings = robot.times.plus(answer.timings)
         tick = time.monotonic()
         pregrasp_sim = pregrasp(world, answer.chosen_position) if answer.chosen_id else 0.0
-        rows.append({"wall": wall, **stage_row(timings), "compute": timings.compute, "chosen": answer.chosen_id,
+        truth = {o["name"]: o for o in world.ground_truth()}
+        chosen = nearest_object(truth, Point(x=answer.chosen_position[0], y=answer.chosen_position[1])) \
+            if answer.chosen_id else ""
+        rows.append({"wall": wall, **stage_row(timings), "compute": timings.compute, "chosen": chosen,
                      "pregrasp_sim_s": pregrasp_sim, "pregrasp_wall": time.monotonic() - tick})
     world.close()
     return rows
@@ -92,10 +96,10 @@ def pregrasp(world: SimWorld, position: tuple[float, float, float]) -> float:
 
 def through_ros(client: PipelineClient, requests: list[tuple[Path, str]]) -> list[dict]:
     """Each request published after the previous result came back; its wall time and the result's breakdown."""
-    rows, scene = [], None
+    rows, scene, truth = [], None, {}
     for scene_file, expression in requests:
         if scene_file != scene:
-            client.load_scene(str(scene_file))
+            truth = client.load_scene(str(scene_file))
             scene = scene_file
         start = time.time()
         (result,) = client.ask(expression, timeout=180)
@@ -103,7 +107,8 @@ def through_ros(client: PipelineClient, requests: list[tuple[Path, str]]) -> lis
         timings = timings_of(result)
         timings.publication += returned - stamp_seconds(result.header.stamp)  # and its way to this process
         wall = returned - start
-        rows.append({"wall": wall, **stage_row(timings), "chosen": result.chosen_id, "status": result.status,
+        chosen = nearest_object(truth, result.chosen_position) if result.chosen_id else ""
+        rows.append({"wall": wall, **stage_row(timings), "chosen": chosen, "status": result.status,
                      "unaccounted": wall - sum(getattr(timings, s) for s in STAGES)})
     return rows
 
@@ -124,6 +129,7 @@ def summary(ros: list[dict], local: list[dict], rtf: float) -> dict:
             "motion_at_rtf_plus_compute_s": float(np.mean(ideal)),
             "effective_rtf": float(np.sum([r["motion_sim_s"] for r in ros]) / np.sum([r["motion"] for r in ros])),
             "ros": {k: mean(ros, k) for k in ("motion_sim_s", *STAGES, "unaccounted")},
+            # the same object by name (the one nearest the chosen position): the two paths number objects apart
             "answers_agree": float(np.mean([r["chosen"] == lo["chosen"] for r, lo in zip(ros, local, strict=True)]))}
 
 

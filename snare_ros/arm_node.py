@@ -83,7 +83,7 @@ class ArmNode(Node):
             self.world.move_camera(world.vantage_pose(initial))
         except (KeyError, UnreachableError) as err:
             raise ParameterError(f"initial_vantage {initial!r}: {err.args[0]}") from err
-        # One motion at a time; a vantage goal stops a pre-grasp in progress rather than wait for it to end:
+        # One motion at a time; a vantage goal preempts a pre-grasp in progress rather than wait for it to end:
         # the answer it shows is already published, and the next request needs the camera on the arm.
         self.motion_lock = threading.Lock()
         self.preempt = threading.Event()
@@ -126,6 +126,8 @@ class ArmNode(Node):
             target = self.world.vantage_pose(goal.vantage) if goal.vantage else msg_to_pose(goal.camera_pose)
             waypoints = self.world.plan_camera_move(target)
         except (KeyError, ValueError, UnreachableError) as err:
+            if self.world.moving:  # a pre-grasp this goal preempted: the arm stops where it is
+                self.world.stop_motion()
             result.message = f"goal {goal.vantage or 'pose'} rejected: {err.args[0]}"
             result.camera_pose = pose_to_msg(self.world.camera_pose())
             self.get_logger().warning(result.message)
@@ -153,22 +155,30 @@ class ArmNode(Node):
         return result
 
     def follow(self, waypoints, current_pose, target, goal_handle=None) -> str:
-        """Run a planned motion on the physics clock, with feedback; 'done', 'canceled' or 'timed out'."""
+        """Run a planned motion on the physics clock, with feedback; 'done', 'canceled', 'timed out' or 'preempted'.
+
+        A preempted motion is left running: the vantage goal that preempts it plans from where the arm is
+        and replaces it, so the arm never comes to rest in between (a rest would start a render, which holds
+        the GIL and the world for a frame's time, that nobody looks at).
+        """
         self.world.start_motion(waypoints)
         start_distance = max(current_pose().distance_to(target)[0], 1e-6)
         deadline = time.monotonic() + self.settings.value.motion_timeout
         while self.world.moving:
-            if (goal_handle is not None and goal_handle.is_cancel_requested) or self.preempt.is_set():
+            if goal_handle is not None and goal_handle.is_cancel_requested:
                 self.world.stop_motion()
                 return "canceled"
+            if self.preempt.is_set():
+                return "preempted"
             if time.monotonic() > deadline:
                 self.world.stop_motion()
                 return "timed out"
-            if goal_handle is not None:
-                remaining = current_pose().distance_to(target)[0]
-                goal_handle.publish_feedback(MoveToVantage.Feedback(
-                    progress=float(np.clip(1.0 - remaining / start_distance, 0.0, 1.0)),
-                    distance_remaining=remaining))
+            if goal_handle is None:  # a pre-grasp: woken at once by a vantage goal, at the next period by its end
+                self.preempt.wait(FEEDBACK_PERIOD)
+                continue
+            remaining = current_pose().distance_to(target)[0]
+            goal_handle.publish_feedback(MoveToVantage.Feedback(
+                progress=float(np.clip(1.0 - remaining / start_distance, 0.0, 1.0)), distance_remaining=remaining))
             self.world.wait_stopped(FEEDBACK_PERIOD)
         return "done"
 

@@ -26,7 +26,8 @@ from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.scene import Scene, read_scene_file
 from snare_ros.sim.world import SimWorld, check_scene
 
-CLOCK_HZ = 50.0
+# A motion ends at a tick: at 200 Hz its end is seen within 5 ms (physics steps at PHYSICS_HZ regardless).
+CLOCK_HZ = 200.0
 # A render holds the GIL for a frame's time; the clock catches up after such stalls, not after longer ones.
 MAX_LAG_S = 0.5
 

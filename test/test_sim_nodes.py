@@ -9,7 +9,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from snare_msgs.action import MoveToVantage
-from snare_msgs.msg import VantageTable
+from snare_msgs.msg import GroundingResult, VantageTable
 
 from snare_ros import qos
 from snare_ros.launcher import ProcessGroup, config_dir, node_env
@@ -106,18 +106,23 @@ def nanoseconds(msg) -> int:
     return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
-def frames_during_a_move(probe, vantage: str) -> int:
-    """Colour frames stamped while the arm moved: between the first and the last joint state (stamped by the
-    sim process, as the frames are) that differs from the one before, whenever the test process reads them."""
+def frames_during(probe, motion) -> int:
+    """Colour frames stamped while the arm moved in motion(): between the first and the last joint state
+    (stamped by the sim process, as the frames are) that differs from the one before, whenever the test
+    process reads them."""
     states = probe.inbox[JOINTS]
     start = len(states)
-    assert move(probe, vantage).result.success
+    motion()
     probe.spin_until(lambda: len(states) > start + 3 and np.allclose(states[-1].position, states[-2].position),
                      10, "the joint states after the move")
     moving = [nanoseconds(b) for a, b in zip(states[start:], states[start + 1:], strict=False)
               if not np.allclose(a.position, b.position, atol=1e-4)]
     assert moving and moving[-1] - moving[0] > 1e9, "the move was too short to see whether frames pause"
     return sum(moving[0] < nanoseconds(m) < moving[-1] for m in probe.inbox["/wrist_camera/color/image_raw"])
+
+
+def frames_during_a_move(probe, vantage: str) -> int:
+    return frames_during(probe, lambda: move(probe, vantage).result.success or pytest.fail(f"no move to {vantage}"))
 
 
 def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
@@ -129,6 +134,32 @@ def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
     finally:
         probe.set_parameters("camera", stream_while_moving=False)
         probe.set_parameters("sim", real_time_factor=4.0)
+
+
+def test_a_vantage_goal_takes_over_a_pre_grasp_without_the_arm_resting_between(probe):
+    """A rest would render a frame (the GIL and the world held for a frame's time) that no look asks for."""
+    referent = probe.node.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
+    answer = GroundingResult(status=GroundingResult.STATUS_OK, chosen_id=1)
+    answer.chosen_position.x, answer.chosen_position.y, answer.chosen_position.z = RED_BOX_TOP.tolist()
+    states = probe.inbox[JOINTS]
+
+    def pregrasp_then_vantage() -> None:
+        referent.publish(answer)
+        start = len(states)
+        probe.spin_until(lambda: len(states) > start + 2 and not np.allclose(states[-1].position,
+                                                                             states[-2].position),
+                         10, "the pre-grasp under way")
+        result = move(probe, "initial")
+        assert result.result.success and result.result.wait_seconds < 0.5, result.result.message
+
+    assert move(probe, "far_left").result.success
+    probe.spin_until(lambda: referent.get_subscription_count() > 0, 10, "the arm's referent subscription")
+    probe.set_parameters("sim", real_time_factor=0.5)
+    try:
+        assert frames_during(probe, pregrasp_then_vantage) == 0
+    finally:
+        probe.set_parameters("sim", real_time_factor=4.0)
+        probe.node.destroy_publisher(referent)
 
 
 @pytest.mark.parametrize("executable,arg,message", [
