@@ -1,16 +1,19 @@
 """The paper's robot experiment at scale, paired: every method answers the same seeded episodes from the same views.
 
     .venv/bin/python benchmarks/episodes.py [--episodes 300] [--dataset data/simsnare] [--checkpoint PATH]
+        [--expressions simsnare|metric-size]
 
 Each episode puts a test record's two objects at random orientations in front of the simulated Panda; every
 method answers the record's expression through the segmenter (never ground truth) and the arm. The view from
 each vantage point is rendered and segmented once per episode and shared by every method that looks from there,
 so that methods differ only in what they choose and how they decide (paired on the same images). Methods: each
 head (zero-shot, MATCH, LaGOR) on one view and on two (the grounder's default fixed second vantage), and LaGOR
-with a random second vantage and with next-best-view. Pairs: two views against one for each head, next-best-view
-against a random second view; each with the paired difference (95% interval), the flips both ways and an exact
-McNemar test. Accuracy is also split by the number of candidates the first view had. The last line of stdout is
-the JSON of figures.
+with a random second vantage, with next-best-view and without measured size (metric_size off). Pairs: two views
+against one for each head, next-best-view against a random second view, the default with and without measured
+size; each with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
+--expressions metric-size each episode's expression is instead one about a clear difference (25%) in the two
+objects' true height, footprint or size ("the taller one"); episodes without one are left out. Accuracy is also
+split by the number of candidates the first view had. The last line of stdout is the JSON of figures.
 """
 
 from __future__ import annotations
@@ -24,10 +27,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pybullet as p
 from scipy import stats
 from tqdm import tqdm
 
 from snare_ros.dataset.snare_format import load_records
+from snare_ros.metric_size import measures
 from snare_ros.models import load_grounding_model
 from snare_ros.referent import ReferentSelector, SelectorConfig
 from snare_ros.robots import SeenObject
@@ -42,6 +47,7 @@ class Method:
     head: str
     views: int
     policy: str
+    metric_size: bool = True
 
 
 METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
@@ -51,10 +57,21 @@ METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
            Method("LaGOR, one view", "lagor", 1, "fixed"),
            Method("LaGOR, two views (default)", "lagor", 2, "fixed"),
            Method("LaGOR, random second view", "lagor", 2, "random"),
-           Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"))
+           Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"),
+           Method("LaGOR, two views, no metric size", "lagor", 2, "fixed", metric_size=False))
 PAIRS = (("zero-shot, two views", "zero-shot, one view"), ("MATCH, two views", "MATCH, one view"),
          ("LaGOR, two views (default)", "LaGOR, one view"),
-         ("LaGOR, next-best-view", "LaGOR, random second view"))
+         ("LaGOR, next-best-view", "LaGOR, random second view"),
+         ("LaGOR, two views (default)", "LaGOR, two views, no metric size"))
+# --expressions metric-size: what a person at the table says of two objects that differ in measured size.
+# The words are plain English size adjectives (so also the ones snare_ros.metric_size reads).
+METRIC_PHRASES = {("height", 1): ("the taller one", "the tall object", "pick the taller of the two"),
+                  ("height", -1): ("the shorter one", "the short object", "the one that is lower"),
+                  ("size", 1): ("the bigger one", "the larger object", "the big one"),
+                  ("size", -1): ("the smaller one", "the little object", "the smaller of the two"),
+                  ("width", 1): ("the wider one", "the broader object", "the wide one"),
+                  ("width", -1): ("the narrower one", "the thinner object", "the narrow one")}
+CLEAR_RATIO = 1.25  # a difference a person would name: one object 25% taller, wider or bigger
 
 
 class SharedViewsRobot(SimRobot):
@@ -134,19 +151,43 @@ def episode_scene(record, rng: random.Random, dataset: Path) -> Scene:
     return Scene(tuple(SceneObject(o, 0.5, y, yaw, dataset_id=o) for o, y, yaw in placed), str(dataset.resolve()))
 
 
+def true_sizes(world: SimWorld) -> dict[str, np.ndarray]:
+    """Name -> (x extent, y extent, height) of each object's axis-aligned box, metres (it rests on the table)."""
+    sizes = {}
+    for t in world.ground_truth():
+        lower, upper = (np.array(c) for c in p.getAABB(t["body"], physicsClientId=world.client))
+        sizes[t["name"]] = upper - lower
+    return sizes
+
+
+def metric_expression(record, sizes: dict[str, np.ndarray], rng: random.Random) -> tuple[str, int] | None:
+    """An expression about a clear difference in measured size between the record's two objects and the index of
+    the one it means; None when none of height, width and size differs by CLEAR_RATIO."""
+    values = measures(np.stack([sizes[o] for o in record.objects]))
+    clear = [(name, direction) for name, v in values.items() for direction in (1, -1)
+             if max(v) >= CLEAR_RATIO * min(v)]
+    if not clear:
+        return None
+    name, direction = rng.choice(clear)
+    v = values[name]
+    return rng.choice(METRIC_PHRASES[(name, direction)]), int(np.argmax(v) if direction > 0 else np.argmin(v))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=300, help="number of seeded episodes")
     parser.add_argument("--dataset", type=Path, default=Path("data/simsnare"), help="SimSNARE dataset")
     parser.add_argument("--checkpoint", default=None, help="grounding checkpoint (default: the shipped one)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--expressions", choices=("simsnare", "metric-size"), default="simsnare",
+                        help="the records' own expressions, or ones about a clear difference in measured size")
     args = parser.parse_args()
     records = [r for r in load_records(args.dataset / "test.json") if len(r.objects) == 2]
     rng = random.Random(args.seed)
     episodes = [rng.choice(records) for _ in range(args.episodes)]
     models = {h: load_grounding_model(args.checkpoint, head=h) for h in {m.head for m in METHODS}}
     selectors = {m.name: ReferentSelector(models[m.head], SelectorConfig(
-        num_views=m.views, policy=m.policy), seed=args.seed)
+        num_views=m.views, policy=m.policy, metric_size=m.metric_size), seed=args.seed)
         for m in METHODS}
     world = SimWorld()
     robot = SharedViewsRobot(world)
@@ -157,23 +198,34 @@ def main() -> None:
     first_count: list[int] = []
     redrawn = 0
     start = time.monotonic()
+    skipped = 0
     for record in tqdm(episodes, desc="episodes", unit="episode"):
         redrawn += load_episode(world, record, rng, args.dataset)
+        expression, target = record.annotation, record.ans
+        if args.expressions == "metric-size":
+            said = metric_expression(record, true_sizes(world), rng)
+            if said is None:
+                skipped += 1
+                continue
+            expression, target = said
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         robot.objects = len(record.objects)
         robot.new_scene()
         for method in METHODS:
-            answer = selectors[method.name].answer(record.annotation, robot)
+            answer = selectors[method.name].answer(expression, robot)
             chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
-            right[method.name].append(answer.chosen_id != 0 and chosen == record.objects[record.ans])
+            right[method.name].append(answer.chosen_id != 0 and chosen == record.objects[target])
             views[method.name].append(len(answer.vantages))
             failed[method.name] += answer.status.value >= 2
             model_s[method.name] += answer.model_time
         first_count.append(len(robot.seen.get("initial", [])))
     robot.new_scene()
     world.close()
-    n = len(episodes)
-    figures = {"episodes": n, "dataset": str(args.dataset), "seed": args.seed,
+    n = len(episodes) - skipped
+    if n == 0:
+        raise SystemExit(f"none of the {skipped} episodes had a clear size difference: ask for more episodes")
+    figures = {"episodes": n, "expressions": args.expressions, "without_a_clear_size_difference": skipped,
+               "dataset": str(args.dataset), "seed": args.seed,
                "wall_s": round(time.monotonic() - start), "views_rendered": robot.views, "placements_redrawn": redrawn,
                "render_s_per_episode": round(robot.rendering / n, 3),
                "segmentation_s_per_episode": round(robot.segmentation / n, 3),
@@ -188,7 +240,7 @@ def main() -> None:
                 str(c): [sum(h for h, k in zip(hits, first_count, strict=True) if k == c), first_count.count(c)]
                 for c in counts}}
         low, high = figures["methods"][name]["ci95"]
-        print(f"{name:30} accuracy {sum(hits) / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(views[name]):.2f}",
+        print(f"{name:34} accuracy {sum(hits) / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(views[name]):.2f}",
               flush=True)
     for first, second in PAIRS:
         figures["pairs"][f"{first} vs {second}"] = result = paired(right[first], right[second])

@@ -17,3 +17,4 @@
     confidence_threshold: 0.6  # Below this probability the answer is UNSURE ([0, 1]; run time)
     stop_confidence: 0.9  # next-best-view answers without moving once this confident ([0, 1]; run time)
     max_expression_chars: 1000  # Longer expressions are cut (the answer says so) ([1, 100000]; run time)
+    metric_size: true  # Read whole-object size words (taller, smaller, narrower) from the segmenter's measured sizes too, not only from the views (run time)

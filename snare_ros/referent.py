@@ -6,6 +6,7 @@ ReferentSelector runs it over any Robot (snare_ros.robots) with any Model that h
 
 from __future__ import annotations
 
+import dataclasses
 import random
 import re
 import time
@@ -17,6 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
+from snare_ros.metric_size import SizeClaim, size_claims, size_probabilities
 from snare_ros.parameters import described
 from snare_ros.policies import POLICIES, FixedPolicy, NextBestView, RandomPolicy, Situation, ViewPolicy
 from snare_ros.robots import Robot, SeenObject
@@ -152,10 +154,19 @@ class Answer:
 
 @dataclass
 class Observations:
-    """Per candidate id: its crops' features, one per view that showed it, and its latest world position."""
+    """Per candidate id: its crops' features, one per view that showed it, its latest world position and its
+    measured size, the largest of each extent over the views (each view measures only the sides it sees)."""
 
     features: dict[int, list[np.ndarray]] = field(default_factory=dict)
     positions: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    sizes: dict[int, np.ndarray] = field(default_factory=dict)
+
+    def add(self, obj: SeenObject, feature: np.ndarray) -> None:
+        self.features.setdefault(obj.id, []).append(feature)
+        self.positions[obj.id] = obj.position
+        if obj.size is not None:
+            size = np.asarray(obj.size, float)
+            self.sizes[obj.id] = np.fmax(self.sizes.get(obj.id, size), size)
 
 
 @dataclass
@@ -169,6 +180,7 @@ class Run:
     progress: Progress
     seen: Observations = field(default_factory=Observations)
     notes: list[str] = field(default_factory=list)
+    size_claims: list[SizeClaim] = field(default_factory=list)  # read from measured sizes as well
 
 
 @dataclass(frozen=True)
@@ -190,6 +202,8 @@ class SelectorConfig:
                                        runtime=True)
     max_expression_chars: int = described(1000, "Longer expressions are cut (the answer says so)", 1, 100000,
                                           runtime=True)
+    metric_size: bool = described(True, "Read whole-object size words (taller, smaller, narrower) from the "
+                                  "segmenter's measured sizes too, not only from the views", runtime=True)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -235,6 +249,7 @@ class ReferentSelector:
         run = Run(robot, answer, robot.vantages(), progress)
         run.notes += [note for note in [cut_note(expression, self.config.max_expression_chars)] if note]
         words = known_words(answer.expression, self.model.tokenizer)
+        run.size_claims = size_claims(answer.expression) if self.config.metric_size else []
         initial = self.config.initial_vantage
         refusal = self._move(run, initial)
         if refusal:
@@ -256,6 +271,8 @@ class ReferentSelector:
         if not words:
             answer.status = Status.UNSURE if answer.status == Status.OK else answer.status
             run.notes.append("no word of the expression is one the model's text encoder knows")
+        if measured_size_probabilities(run) is not None:
+            run.notes.append(f"{', '.join(c.word for c in run.size_claims)}: measured sizes taken into account")
         answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + run.notes)
 
     def _look_again(self, run: Run, text: np.ndarray, decision: Decision) -> Decision:
@@ -286,7 +303,12 @@ class ReferentSelector:
         return decision
 
     def _decide(self, run: Run, text: np.ndarray) -> Decision:
-        return self._timed(run.answer, "head", lambda: self.model.decide(text, stack_views(run.seen.features)))
+        decision = self._timed(run.answer, "head", lambda: self.model.decide(text, stack_views(run.seen.features)))
+        measured = measured_size_probabilities(run)
+        if measured is None:
+            return decision
+        combined = decision.probabilities * measured  # two independent experts: the views and the depth
+        return dataclasses.replace(decision, probabilities=combined / combined.sum())
 
     def _move(self, run: Run, vantage: str) -> str | None:
         """Why the camera could not go to vantage (None when it got there)."""
@@ -310,8 +332,7 @@ class ReferentSelector:
         if present:
             crops = self._timed(answer, "encoding", lambda: self.model.encode_images([o.crop for o in present]))
             for obj, feature in zip(present, crops, strict=True):
-                seen.features.setdefault(obj.id, []).append(feature)
-                seen.positions[obj.id] = obj.position
+                seen.add(obj, feature)
         answer.candidate_ids = list(seen.features)
         answer.vantages.append(vantage)
         answer.last_view = view
@@ -330,6 +351,12 @@ class ReferentSelector:
             elapsed = time.monotonic() - tick
             answer.model_time += elapsed
             setattr(answer.timings, stage, getattr(answer.timings, stage) + elapsed)
+
+
+def measured_size_probabilities(run: Run) -> np.ndarray | None:
+    """What the candidates' measured sizes say of the expression's size words; None without both."""
+    sizes = [run.seen.sizes.get(i) for i in run.seen.features]
+    return None if any(s is None for s in sizes) else size_probabilities(run.size_claims, np.stack(sizes))
 
 
 def stack_views(features: dict[int, list[np.ndarray]]) -> np.ndarray:

@@ -170,6 +170,7 @@ def object_msg(object_id: int, detection: Detection, header) -> SegmentedObject:
         crop=numpy_to_image(detection.crop, "rgb8", header),
         centroid=point(detection.centroid),
         extent=Vector3(x=float(detection.extent[0]), y=float(detection.extent[1]), z=float(detection.extent[2])),
+        height=detection.height,
         pixel_count=detection.pixel_count,
         truncated=detection.truncated,
     )

@@ -103,6 +103,7 @@ class TestAgainstTheSim:
             assert not obj.truncated
         tall = max(view.objects, key=lambda o: o.extent.z)
         assert tall.extent.z == pytest.approx(0.12, abs=0.01)  # the red box
+        assert tall.height == pytest.approx(0.12, abs=0.01)
 
     def test_each_view_has_its_frame_stamp_and_camera_pose(self, probe):
         def stamps(topic):

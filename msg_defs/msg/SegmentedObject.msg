@@ -19,8 +19,12 @@ sensor_msgs/Image crop
 # Centre of the object's visible 3D points in the world frame, metres.
 geometry_msgs/Point centroid
 
-# Size of the object's axis-aligned 3D box in the world frame, metres (x, y, z).
+# Size of the object's axis-aligned 3D box in the world frame, metres (x, y, z), of its visible points.
 geometry_msgs/Vector3 extent
+
+# Height of its highest visible point above the table plane, metres: its height, even from a high view
+# that hides its bottom (which shortens extent.z).
+float32 height
 
 # Number of mask pixels.
 uint32 pixel_count

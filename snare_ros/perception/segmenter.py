@@ -54,6 +54,7 @@ class Detection:
     centroid: np.ndarray  # mean of the visible points
     lower: np.ndarray  # corners of the axis-aligned box of the visible points
     upper: np.ndarray
+    height: float  # of the highest visible point above the table plane
     truncated: bool
 
     @property
@@ -99,7 +100,7 @@ class Segmenter:
             candidate = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
         masks = (ground_truth_masks(body_ids, candidate, cfg.split.min_pixels) if body_ids is not None
                  else split_instances(candidate, depth, rgb, points, height, cfg.split))
-        detections = [self._detection(rgb, points, mask) for mask in masks]
+        detections = [self._detection(rgb, points, height, mask) for mask in masks]
         return ViewSegmentation([d for d in detections
                                  if d is not None and table.contains(d.anchor, cfg.table_margin_m)], table)
 
@@ -110,11 +111,12 @@ class Segmenter:
                                 cfg.max_table_tilt_deg, cfg.min_table_fraction, self.rng)
         return None if plane is None else with_extent(plane, points[grid], cfg.plane_inlier_m)
 
-    def _detection(self, rgb: np.ndarray, points: np.ndarray, mask: np.ndarray) -> Detection | None:
+    def _detection(self, rgb: np.ndarray, points: np.ndarray, heights: np.ndarray,
+                   mask: np.ndarray) -> Detection | None:
         x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
         box = (slice(y, y + height), slice(x, x + width))
-        object_points = points[box][mask[box]]
-        object_points = object_points[np.isfinite(object_points).all(axis=1)]
+        finite = np.isfinite(points[box][mask[box]]).all(axis=1)
+        object_points = points[box][mask[box]][finite]
         if len(object_points) == 0:
             return None
         pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
@@ -127,6 +129,7 @@ class Segmenter:
             centroid=object_points.mean(axis=0).astype(float),
             lower=object_points.min(axis=0).astype(float),
             upper=object_points.max(axis=0).astype(float),
+            height=float(heights[box][mask[box]][finite].max()),
             truncated=bool(x == 0 or y == 0 or x + width == cols or y + height == rows),
         )
 

@@ -12,12 +12,14 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SeenObject:
-    """One segmented object in one view: its stable id, masked square crop, world centroid and image box."""
+    """One segmented object in one view: its stable id, masked square crop, world centroid and image box, and
+    its measured size (x and y extent of its visible points, height above the table; metres) where known."""
 
     id: int
     crop: np.ndarray
     position: tuple[float, float, float]
     box: tuple[int, int, int, int]
+    size: tuple[float, float, float] | None = None
 
 
 class Robot(Protocol):

@@ -110,7 +110,8 @@ class RosRobot:
                   stamp_seconds(view.frame_received), stamp_seconds(view.segmented), delivered).add_to(self.timings)
         self.last_view = view
         return [SeenObject(o.id, image_to_numpy(o.crop), (o.centroid.x, o.centroid.y, o.centroid.z),
-                           (o.box.x_offset, o.box.y_offset, o.box.width, o.box.height)) for o in view.objects]
+                           (o.box.x_offset, o.box.y_offset, o.box.width, o.box.height),
+                           (o.extent.x, o.extent.y, o.height)) for o in view.objects]
 
     def next_view(self, after: Time) -> tuple[SegmentedView, float]:
         """The first view of a frame captured after `after`, and when it arrived."""

@@ -65,5 +65,6 @@ class SimRobot:
         view = self.segmenter.segment(frame.rgb, frame.depth, self.world.config.camera.matrix, frame.camera_pose)
         ids = self.tracker.assign([d.anchor for d in view.detections])
         self.times.segmentation += time.monotonic() - tick
-        return [SeenObject(i, d.crop, tuple(float(v) for v in d.centroid), d.box)
+        return [SeenObject(i, d.crop, tuple(float(v) for v in d.centroid), d.box,
+                           (float(d.extent[0]), float(d.extent[1]), d.height))
                 for i, d in zip(ids, view.detections, strict=True)]
