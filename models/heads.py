@@ -1,4 +1,4 @@
-"""Grounding heads on frozen, L2-normalised 512-d features: zero-shot, MATCH and LaGOR.
+"""Grounding heads on frozen, L2-normalised 512-d features: zero-shot, MATCH, LaGOR and a view-fed LaGOR.
 
 Every head scores each of M candidates from N views of it (pooled by max or mean over views), so the
 same weights serve SNARE's two objects and a table of three, from one look or several.
@@ -16,7 +16,7 @@ from snare_ros.constants import NUM_VIEWS
 
 FEATURE_DIM = 512
 POOLS = ("max", "mean")
-HEAD_KINDS = ("zero-shot", "match", "lagor")
+HEAD_KINDS = ("zero-shot", "match", "lagor", "lagor-view")
 ZERO_SHOT_LOGIT_SCALE = 1 / 0.07  # CLIP's initial temperature 0.07, as the authors' zero-shot baseline uses it
 
 
@@ -88,8 +88,31 @@ class LagorHead(MatchHead):
         return self.view_estimator(views)
 
 
+class ViewFedLagorHead(LagorHead):
+    """Beyond the paper: LaGOR whose view estimate feeds its scorer instead of sitting beside it.
+
+    Each view is scored with the text and the estimator's belief of which of the 8 views it is (softmax),
+    and the scores pool over views: "the blue back" can be read off the view the model takes for the back.
+    In the paper's LaGOR the estimate is an auxiliary prediction only; on frozen features it cannot change
+    a referent score. Trained from scratch (the scorer's input differs from MATCH's), with LaGOR's loss;
+    the referent loss reaches the estimator through the belief.
+    """
+
+    kind = "lagor-view"
+
+    def __init__(self, pool: str = "max", dim: int = FEATURE_DIM, dropout: float = 0.1):
+        super().__init__(pool, dim, dropout)
+        self.scorer = mlp([2 * dim + NUM_VIEWS, 512, 256, 1], dropout)
+
+    def forward(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        belief = self.view_logits(views).softmax(-1)
+        texts = text[:, None, None, :].expand(*views.shape[:-1], text.shape[-1])
+        per_view = self.scorer(torch.cat([views, belief, texts], dim=-1))  # [B, M, N, 1]
+        return pool_views(per_view, self.pool)[..., 0]
+
+
 HEADS: dict[str, type[ZeroShotHead] | type[MatchHead]] = {
-    "zero-shot": ZeroShotHead, "match": MatchHead, "lagor": LagorHead}
+    "zero-shot": ZeroShotHead, "match": MatchHead, "lagor": LagorHead, "lagor-view": ViewFedLagorHead}
 
 
 def build_head(kind: str, pool: str, dim: int = FEATURE_DIM, dropout: float = 0.1) -> nn.Module:

@@ -5,7 +5,7 @@ import pytest
 import torch
 from fixtures.synthetic import synthetic_snare
 
-from snare_ros.models.heads import LagorHead, MatchHead, ZeroShotHead, build_head, normalise
+from snare_ros.models.heads import LagorHead, MatchHead, ViewFedLagorHead, ZeroShotHead, build_head, normalise
 from snare_ros.models.training.loop import RunSpec, TrainConfig, evaluate, train_head
 from snare_ros.models.training.phenomena import PHENOMENA
 from snare_ros.models.training.report import summarise, welch_tests
@@ -23,7 +23,7 @@ def folds(tmp_path_factory):
 
 def test_heads_score_any_number_of_candidates_and_views():
     text = normalise(torch.randn(2, 512))
-    for head in (ZeroShotHead(), MatchHead(), LagorHead()):
+    for head in (ZeroShotHead(), MatchHead(), LagorHead(), ViewFedLagorHead()):
         for m, n in ((1, 1), (3, 2), (2, 8)):
             assert head(text, normalise(torch.randn(2, m, n, 512))).shape == (2, m)
     assert LagorHead().view_logits(torch.randn(2, 3, 2, 512)).shape == (2, 3, 2, 8)
@@ -51,6 +51,23 @@ def test_match_learns_beyond_chance_and_lagor_estimates_views(folds):
     assert lagor.val.metrics["view_within_one"] >= lagor.val.metrics["view_exact"]
     assert lagor.test.probabilities.shape == (8, 50, 2)
     assert not lagor.test.metrics.get("all")  # test labels are hidden, as in the real release
+
+
+@torch.no_grad()
+def test_only_the_view_fed_head_scores_through_its_view_estimate():
+    torch.manual_seed(0)
+    text, views = normalise(torch.randn(2, 512)), normalise(torch.randn(2, 3, 2, 512))
+    for head, changes in ((LagorHead(), False), (ViewFedLagorHead(), True)):
+        head.eval()
+        before = head(text, views)
+        head.view_estimator[-1].bias[3] += 20.0  # every view now looks like view 3 to the estimator
+        assert torch.allclose(head(text, views), before) != changes
+
+
+def test_the_view_fed_head_learns_referents_and_views(folds):
+    trained = train_head(RunSpec("LaGOR view-fed two", "lagor-view", "two", "max"), folds,
+                         TrainConfig(epochs=3, lr_view=1e-3), seed=0, progress=False)
+    assert trained.val.metrics["all"] > 60 and trained.val.metrics["view_exact"] > 30  # chance: 50, 12.5
 
 
 def test_evaluation_is_deterministic_per_seed(folds):

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 
-from ..heads import LagorHead, build_head
+from ..heads import LagorHead, ViewFedLagorHead, build_head
 from .features import UNLABELLED, FeatureFold
 from .phenomena import PHENOMENA, phenomena
 
@@ -166,9 +166,12 @@ def training_loss(head: nn.Module, text: torch.Tensor, feats: torch.Tensor, view
 
 
 def parameter_groups(head: nn.Module, config: TrainConfig) -> list[dict]:
+    """MATCH at lr_match; LaGOR's scorer (fine-tuned from MATCH) at lr_lagor; the view-fed scorer, new, at
+    lr_match; view estimators at lr_view."""
     if not isinstance(head, LagorHead):
         return [{"params": head.parameters(), "lr": config.lr_match}]
-    return [{"params": head.scorer.parameters(), "lr": config.lr_lagor},
+    scorer_lr = config.lr_match if isinstance(head, ViewFedLagorHead) else config.lr_lagor
+    return [{"params": head.scorer.parameters(), "lr": scorer_lr},
             {"params": head.view_estimator.parameters(), "lr": config.lr_view or config.lr_lagor}]
 
 
