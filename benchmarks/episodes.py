@@ -152,11 +152,13 @@ def episode_scene(record, rng: random.Random, dataset: Path) -> Scene:
 
 
 def true_sizes(world: SimWorld) -> dict[str, np.ndarray]:
-    """Name -> (x extent, y extent, height) of each object's axis-aligned box, metres (it rests on the table)."""
+    """Name -> (x extent, y extent, height) of each object's axis-aligned box over all its links (a SimSNARE
+    object's parts are links of its body), metres; it rests on the table."""
     sizes = {}
     for t in world.ground_truth():
-        lower, upper = (np.array(c) for c in p.getAABB(t["body"], physicsClientId=world.client))
-        sizes[t["name"]] = upper - lower
+        links = range(-1, p.getNumJoints(t["body"], physicsClientId=world.client))
+        boxes = np.array([p.getAABB(t["body"], link, physicsClientId=world.client) for link in links])
+        sizes[t["name"]] = boxes[:, 1].max(axis=0) - boxes[:, 0].min(axis=0)
     return sizes
 
 

@@ -25,10 +25,12 @@ rows:
   - {name: MATCH two, head: match, views: two, pool: max}
   - {name: MATCH all, head: match, views: all, pool: max}
   - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
+  # Beyond the paper: the view estimate feeds the scorer (heads.ViewFedLagorHead), trained from scratch.
+  - {name: LaGOR view-fed two, head: lagor-view, views: two, pool: max}
 # Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
 # maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds, and MATCH against zero-shot on
-# all views as in the paper's table (added after the first two seeds of the 39k-train run were seen);
-# Bonferroni over all ten.
+# all views as in the paper's table (added after the first two seeds of the 39k-train run were seen), and
+# the view-fed LaGOR against the paper's (added with that row); Bonferroni over all twelve.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
@@ -40,6 +42,8 @@ comparisons:
   - {better: MATCH all, worse: zero-shot all, fold: test}
   - {better: MATCH all, worse: MATCH one, fold: val}
   - {better: MATCH all, worse: MATCH one, fold: test}
+  - {better: LaGOR view-fed two, worse: LaGOR two, fold: val}
+  - {better: LaGOR view-fed two, worse: LaGOR two, fold: test}
 ship:
   seed: 0
   heads: {zero-shot: zero-shot two, match: MATCH two, lagor: LaGOR two}
