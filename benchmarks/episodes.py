@@ -12,7 +12,7 @@ with a random second vantage, with next-best-view and without measured size (met
 against one for each head, next-best-view against a random second view, the default with and without measured
 size; each with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
 --expressions metric-size each episode's expression is instead one about a clear difference (25%) in the two
-objects' true height, footprint or size ("the taller one"); episodes without one are left out. Accuracy is also
+objects' true height, footprint or size ("the taller one"); drafted episodes without one are skipped. Accuracy is also
 split by the number of candidates the first view had. The last line of stdout is the JSON of figures.
 """
 
@@ -72,6 +72,7 @@ METRIC_PHRASES = {("height", 1): ("the taller one", "the tall object", "pick the
                   ("width", 1): ("the wider one", "the broader object", "the wide one"),
                   ("width", -1): ("the narrower one", "the thinner object", "the narrow one")}
 CLEAR_RATIO = 1.25  # a difference a person would name: one object 25% taller, wider or bigger
+METRIC_DRAFTS = 5  # records drafted per episode asked for: about half have a clear difference
 
 
 class SharedViewsRobot(SimRobot):
@@ -186,7 +187,10 @@ def main() -> None:
     args = parser.parse_args()
     records = [r for r in load_records(args.dataset / "test.json") if len(r.objects) == 2]
     rng = random.Random(args.seed)
-    episodes = [rng.choice(records) for _ in range(args.episodes)]
+    # Records drawn up front (the same episodes whatever the methods); metric-size drafts more and uses the
+    # first --episodes of them with a clear size difference.
+    drafts = [rng.choice(records) for _ in range(args.episodes * (METRIC_DRAFTS if args.expressions == "metric-size"
+                                                                    else 1))]
     models = {h: load_grounding_model(args.checkpoint, head=h) for h in {m.head for m in METHODS}}
     selectors = {m.name: ReferentSelector(models[m.head], SelectorConfig(
         num_views=m.views, policy=m.policy, metric_size=m.metric_size), seed=args.seed)
@@ -200,8 +204,11 @@ def main() -> None:
     first_count: list[int] = []
     redrawn = 0
     start = time.monotonic()
-    skipped = 0
-    for record in tqdm(episodes, desc="episodes", unit="episode"):
+    skipped = done = 0
+    progress = tqdm(total=args.episodes, desc="episodes", unit="episode")
+    for record in drafts:
+        if done == args.episodes:
+            break
         redrawn += load_episode(world, record, rng, args.dataset)
         expression, target = record.annotation, record.ans
         if args.expressions == "metric-size":
@@ -221,11 +228,14 @@ def main() -> None:
             failed[method.name] += answer.status.value >= 2
             model_s[method.name] += answer.model_time
         first_count.append(len(robot.seen.get("initial", [])))
+        done += 1
+        progress.update()
+    progress.close()
     robot.new_scene()
     world.close()
-    n = len(episodes) - skipped
+    n = done
     if n == 0:
-        raise SystemExit(f"none of the {skipped} episodes had a clear size difference: ask for more episodes")
+        raise SystemExit(f"none of the {skipped} drafted episodes had a clear size difference: ask for more episodes")
     figures = {"episodes": n, "expressions": args.expressions, "without_a_clear_size_difference": skipped,
                "dataset": str(args.dataset), "seed": args.seed,
                "wall_s": round(time.monotonic() - start), "views_rendered": robot.views, "placements_redrawn": redrawn,
