@@ -14,13 +14,27 @@ class ParameterError(ValueError):
     """A parameter value the node cannot work with; reported as one line, not a traceback."""
 
 
+SHUTDOWN_WAIT_S = 10.0  # the longest a callback still running at shutdown is waited for
+
+
+class ClosingExecutor(MultiThreadedExecutor):
+    """A MultiThreadedExecutor whose shutdown also ends its thread pool, as rclpy does since ros2/rclpy#1309
+    (not in the Jazzy wheels on PyPI): an idle pool thread left behind kept the segmenter from exiting after
+    SIGINT (seen on Python 3.12: the interpreter waited on it forever at exit)."""
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        finished = super().shutdown(timeout_sec)
+        self._executor.shutdown(wait=finished)  # a callback still running is not waited for
+        return finished
+
+
 def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None, threads: int = 4) -> int:
     """Build nodes and spin them until SIGINT/SIGTERM; a ParameterError exits 2 with its message."""
     rclpy.init(args=argv if argv is not None else sys.argv)
     nodes: Sequence[Node] = ()
+    executor = ClosingExecutor(num_threads=threads)
     try:
         nodes = make_nodes()
-        executor = MultiThreadedExecutor(num_threads=threads)
         for node in nodes:
             executor.add_node(node)
         executor.spin()
@@ -30,6 +44,7 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         for node in nodes:
             close = getattr(node, "close", None)
             if close is not None:

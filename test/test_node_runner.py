@@ -30,3 +30,33 @@ def test_a_signal_while_the_grounder_configures_exits_cleanly(tmp_path, sig):
             process.kill()
             process.wait()
     assert "Traceback" not in log.read_text() and "ready:" not in log.read_text()
+
+
+def test_the_executor_shutdown_ends_its_thread_pool():
+    """An idle pool thread left running once kept an executable from exiting after SIGINT (Python 3.12)."""
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+
+    from snare_ros.node_runner import ClosingExecutor
+
+    def pool_threads() -> set[threading.Thread]:
+        return {t for t in threading.enumerate() if t.name.startswith("ThreadPoolExecutor")}
+
+    context = Context()
+    rclpy.init(context=context)
+    before = pool_threads()
+    try:
+        node = rclpy.create_node("pool_test", context=context)
+        node.create_timer(0.01, lambda: None)
+        executor = ClosingExecutor(num_threads=2, context=context)
+        executor.add_node(node)
+        for _ in range(10):
+            executor.spin_once(timeout_sec=0.1)
+        assert pool_threads() - before, "the timer's callbacks ran on no pool thread"
+        assert executor.shutdown(timeout_sec=5.0)
+        assert not pool_threads() - before
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
