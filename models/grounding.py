@@ -110,7 +110,8 @@ def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
 
 
 def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lagor") -> GroundingModel:
-    """The shipped default checkpoint when None; the head is one of zero-shot, match, lagor."""
+    """The shipped default checkpoint when None; the head is one of HEAD_KINDS that the checkpoint holds (the
+    shipped one: zero-shot, match, lagor)."""
     path = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
     if head not in HEAD_KINDS:
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {head!r}")
