@@ -115,8 +115,9 @@ class Segmenter:
                    mask: np.ndarray) -> Detection | None:
         x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
         box = (slice(y, y + height), slice(x, x + width))
-        finite = np.isfinite(points[box][mask[box]]).all(axis=1)
-        object_points = points[box][mask[box]][finite]
+        inside = mask[box]
+        finite = np.isfinite(points[box][inside]).all(axis=1)
+        object_points = points[box][inside][finite]
         if len(object_points) == 0:
             return None
         pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
@@ -129,7 +130,7 @@ class Segmenter:
             centroid=object_points.mean(axis=0).astype(float),
             lower=object_points.min(axis=0).astype(float),
             upper=object_points.max(axis=0).astype(float),
-            height=float(heights[box][mask[box]][finite].max()),
+            height=float(heights[box][inside][finite].max()),
             truncated=bool(x == 0 or y == 0 or x + width == cols or y + height == rows),
         )
 
