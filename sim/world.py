@@ -108,9 +108,11 @@ class SimWorld:
         self.sim_time = 0.0
         self.objects: dict[str, int] = {}
         self.scene = Scene()
+        self.scene_version = 0  # counts scene changes: a renderer elsewhere rebuilds the objects when it moves
         self._trajectory: list[np.ndarray] = []
         self._stopped = threading.Event()
         self._stopped.set()
+        self.stop_listeners: list[Callable[[], None]] = []  # called on the clock's thread as a motion ends
         self.stopped_at = 0.0  # system-clock time the last motion ended: frames after it show where it went
         self.stopped_sim_time = 0.0
 
@@ -133,6 +135,7 @@ class SimWorld:
             for obj, spawn in zip(scene.objects, spawners, strict=True):
                 self.objects[obj.name] = spawn(self.client)
             self.scene = scene
+            self.scene_version += 1
             self.step(int(settle_seconds * PHYSICS_HZ))
             return LoadedScene(dict(self.objects), warnings)
 
@@ -142,6 +145,7 @@ class SimWorld:
                 p.removeBody(body, physicsClientId=self.client)
             self.objects.clear()
             self.scene = Scene()
+            self.scene_version += 1
 
     def reset(self) -> None:
         """Reload the current scene, which puts the arm at the initial vantage point."""
@@ -173,6 +177,8 @@ class SimWorld:
                     if not self._trajectory:
                         self.stopped_at, self.stopped_sim_time = time.time(), self.sim_time + 1.0 / PHYSICS_HZ
                         self._stopped.set()
+                        for listener in self.stop_listeners:
+                            listener()
                 p.stepSimulation(physicsClientId=self.client)
                 self.sim_time += 1.0 / PHYSICS_HZ
 

@@ -16,6 +16,7 @@ from snare_ros.parameters import described
 from snare_ros.ros_io import camera_info, numpy_to_image, pose_to_msg
 from snare_ros.ros_parameters import ConfigParameters
 from snare_ros.sim.camera import CameraSpec
+from snare_ros.sim.render_process import RenderProcess
 from snare_ros.sim.world import SimWorld
 
 MOTION_POLL_S = 0.01  # the longest a paused camera waits for the arm to stop before it checks again
@@ -53,8 +54,12 @@ class CameraNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "wrist_camera/pose", qos.SENSOR)
         self.seg_pub = (self.create_publisher(Image, "wrist_camera/segmentation/image_raw", qos.SENSOR)
                         if config.publish_segmentation else None)
-        # Frames come from a thread of their own rather than a timer: a render holds the GIL for most of a
-        # frame period, and an executor's dispatch of each timer call came on top (0.74-0.83 of the raw rate).
+        # Frames come from a thread of their own rather than a timer, whose dispatch by the executor came on
+        # top of each render (0.74-0.83 of the raw rate), and are rendered in a child process: a render here
+        # would hold the GIL for a frame's time, stalling the arm's goals and results and every service.
+        self.renderer = RenderProcess()
+        self.captured_at = 0.0  # system-clock time of the last frame's capture
+        world.stop_listeners.append(self.wake.set)  # a motion that ends while the camera waits wakes it
         self.stopping = False
         self.streamer = threading.Thread(target=self.stream, name="camera", daemon=True)
         self.streamer.start()
@@ -63,10 +68,11 @@ class CameraNode(Node):
     def stream(self) -> None:
         """One frame per period; a late frame starts the next period, without a burst to catch up.
 
-        By default no frames while the arm moves: in the simulator a render takes the physics its CPU (one
-        GIL), the segmenter would spend its own on views nobody asks for, and the first frame after the arm
-        stops would queue behind them; it comes as soon as the arm stops. A real camera streams on its own
-        hardware regardless (stream_while_moving does so here). A frame that fails is logged and the next
+        By default no frames while the arm moves: in the simulator a render takes a core the physics needs,
+        the segmenter would spend its own on views nobody asks for, and the first frame after the arm
+        stops would queue behind them; it comes as soon as the arm stops, even where the camera was waiting
+        out a period the whole motion fit in. A real camera streams on its own hardware regardless
+        (stream_while_moving does so here). A frame that fails is logged and the next
         one is tried: the thread must not die while the node stays up.
         """
         due = time.monotonic()
@@ -74,20 +80,22 @@ class CameraNode(Node):
             if self.world.moving and not self.settings.value.stream_while_moving:  # the first frame comes once it stops
                 due = time.monotonic()
                 self.world.wait_stopped(MOTION_POLL_S)
-            elif time.monotonic() < due:
-                self.wake.wait(due - time.monotonic())
-            else:
-                try:
-                    self.publish_frame()
-                except Exception as err:
-                    if not self.context.ok():  # shut down by a signal before close() stopped this thread
-                        return
-                    self.get_logger().error(f"frame not published: {type(err).__name__}: {err}",
-                                            throttle_duration_sec=5.0)
-                due = max(due + self.period, time.monotonic())
                 continue
-            self.wake.clear()
-            due = min(due, time.monotonic() + self.period)  # a shorter period applies at once
+            if self.world.stopped_at > self.captured_at:  # the arm came to rest after the last frame: show it now
+                due = time.monotonic()
+            if time.monotonic() < due:
+                self.wake.wait(due - time.monotonic())
+                self.wake.clear()
+                due = min(due, time.monotonic() + self.period)  # a shorter period applies at once
+                continue
+            try:
+                self.publish_frame()
+            except Exception as err:
+                if not self.context.ok():  # shut down by a signal before close() stopped this thread
+                    return
+                self.get_logger().error(f"frame not published: {type(err).__name__}: {err}",
+                                        throttle_duration_sec=5.0)
+            due = max(due + self.period, time.monotonic())
 
     @property
     def period(self) -> float:
@@ -97,11 +105,14 @@ class CameraNode(Node):
         self.stopping = True
         self.wake.set()
         self.streamer.join(timeout=5.0)
+        self.world.stop_listeners.remove(self.wake.set)
+        self.renderer.close()
 
     def publish_frame(self) -> None:
         # Stamped with the moment the world is captured, as a camera stamps the exposure, not the readout.
+        self.captured_at = time.time()
         header = Header(frame_id=OPTICAL_FRAME, stamp=self.get_clock().now().to_msg())
-        frame = self.world.capture(self.spec)
+        frame = self.renderer.capture(self.world, self.spec)
         pose = PoseStamped(header=Header(stamp=header.stamp, frame_id=WORLD_FRAME),
                            pose=pose_to_msg(frame.camera_pose))
         self.color_pub.publish(numpy_to_image(frame.rgb, "rgb8", header))

@@ -181,6 +181,7 @@ class Run:
     seen: Observations = field(default_factory=Observations)
     notes: list[str] = field(default_factory=list)
     size_claims: list[SizeClaim] = field(default_factory=list)  # read from measured sizes as well
+    sizes_used: bool = False  # the last decision took the measured sizes into account
 
 
 @dataclass(frozen=True)
@@ -271,7 +272,7 @@ class ReferentSelector:
         if not words:
             answer.status = Status.UNSURE if answer.status == Status.OK else answer.status
             run.notes.append("no word of the expression is one the model's text encoder knows")
-        if measured_size_probabilities(run) is not None:
+        if run.sizes_used:
             run.notes.append(f"{', '.join(c.word for c in run.size_claims)}: measured sizes taken into account")
         answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + run.notes)
 
@@ -305,6 +306,7 @@ class ReferentSelector:
     def _decide(self, run: Run, text: np.ndarray) -> Decision:
         decision = self._timed(run.answer, "head", lambda: self.model.decide(text, stack_views(run.seen.features)))
         measured = measured_size_probabilities(run)
+        run.sizes_used = measured is not None
         if measured is None:
             return decision
         combined = decision.probabilities * measured  # two independent experts: the views and the depth

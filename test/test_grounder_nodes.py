@@ -143,13 +143,15 @@ def test_an_unreachable_vantage_answers_from_one_view_and_says_so(pipeline, two_
     assert nearest_object(truth, result.chosen_position) == "red_box"
 
 
-def test_a_silent_camera_times_out_with_a_message_and_the_grounder_recovers(pipeline, two_blocks):
+def test_silent_perception_times_out_with_a_message_and_the_grounder_recovers(pipeline, processes, two_blocks):
+    """No segmented view comes while the segmenter is stopped; the next request after it resumes is answered."""
+    segmenter = next(n for n in processes.processes if n.name == "segmenter")
     pipeline.set_parameters("grounder", view_timeout=3.0)
-    pipeline.set_parameters("camera", rate_hz=0.01)
+    segmenter.process.send_signal(signal.SIGSTOP)
     try:
         (silent,) = ask(pipeline, "the red box")
     finally:
-        pipeline.set_parameters("camera", rate_hz=5.0)
+        segmenter.process.send_signal(signal.SIGCONT)
         pipeline.set_parameters("grounder", view_timeout=30.0)
     assert silent.status == Result.STATUS_CAMERA_TIMEOUT and "within 3 s" in silent.message
     (after,) = ask(pipeline, "the blue can")

@@ -136,8 +136,22 @@ def test_frames_pause_while_the_arm_moves_unless_asked_to_stream(probe):
         probe.set_parameters("sim", real_time_factor=4.0)
 
 
+def test_the_first_frame_after_a_move_comes_as_the_arm_stops_whatever_the_camera_period(probe):
+    """A move shorter than the frame period used to wait for the period's end: a look waited up to a period."""
+    probe.set_parameters("camera", rate_hz=0.2)
+    try:
+        for vantage in ("left", "initial"):
+            result = move(probe, vantage).result
+            assert result.success, result.message
+            settled = result.settled.sec * 10**9 + result.settled.nanosec
+            probe.spin_until(lambda at=settled: nanoseconds(probe.inbox["/wrist_camera/color/image_raw"][-1]) > at,
+                             2.0, "a frame captured after the arm came to rest, well within the 5 s period")
+    finally:
+        probe.set_parameters("camera", rate_hz=5.0)
+
+
 def test_a_vantage_goal_takes_over_a_pre_grasp_without_the_arm_resting_between(probe):
-    """A rest would render a frame (the GIL and the world held for a frame's time) that no look asks for."""
+    """A rest would render and segment a frame that no look asks for."""
     referent = probe.node.create_publisher(GroundingResult, "/snare/referent", qos.RESULTS)
     answer = GroundingResult(status=GroundingResult.STATUS_OK, chosen_id=1)
     answer.chosen_position.x, answer.chosen_position.y, answer.chosen_position.z = RED_BOX_TOP.tolist()

@@ -1,0 +1,60 @@
+"""Frames rendered in a child process: the same pixels as a render in the sim's own process."""
+
+import numpy as np
+import pytest
+
+from snare_ros.sim.camera import CameraSpec
+from snare_ros.sim.render_process import RenderProcess
+from snare_ros.sim.scene import Scene, SceneObject
+from snare_ros.sim.world import SimWorld
+
+BOX = SceneObject("box", 0.5, 0.0, 0.3, "box", (0.06, 0.06, 0.1), (0.9, 0.1, 0.1))
+CAN = SceneObject("can", 0.52, 0.12, 0.0, "cylinder", (0.07, 0.07, 0.08), (0.1, 0.3, 0.9))
+BALL = SceneObject("ball", 0.45, -0.1, 0.0, "sphere", (0.06, 0.06, 0.06), (0.2, 0.8, 0.2))
+SPEC = CameraSpec(width=160, height=120)
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = SimWorld()
+    yield w
+    w.close()
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    r = RenderProcess()
+    yield r
+    r.close()
+
+
+def assert_same_frame(world: SimWorld, renderer: RenderProcess) -> None:
+    here, there = world.capture(SPEC), renderer.capture(world, SPEC)
+    np.testing.assert_array_equal(there.rgb, here.rgb)
+    np.testing.assert_array_equal(np.isnan(there.depth), np.isnan(here.depth))
+    np.testing.assert_allclose(there.depth, here.depth, equal_nan=True, atol=1e-6)
+    np.testing.assert_array_equal(there.segmentation, here.segmentation)  # the sim's body ids, not the child's
+    assert there.camera_pose.distance_to(here.camera_pose) == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_frames_match_across_scenes_and_arm_moves(world, renderer):
+    assert_same_frame(world, renderer)  # a clear table
+    world.load_scene(Scene((BOX, CAN)))
+    assert_same_frame(world, renderer)
+    world.move_camera(world.vantage_pose("left"))
+    world.step(60)  # objects settle a little further on the physics clock
+    assert_same_frame(world, renderer)
+    world.load_scene(Scene((BALL, BOX)))  # new bodies, ids reused in another order
+    frame = renderer.capture(world, SPEC)
+    assert set(np.unique(frame.segmentation)) <= {-1, world.table, world.panda.body, *world.objects.values()}
+    assert_same_frame(world, renderer)
+
+
+def test_a_render_process_that_died_is_started_again(world, renderer):
+    world.load_scene(Scene((CAN,)))
+    renderer.capture(world, SPEC)
+    renderer.child.kill()
+    renderer.child.wait()
+    world.move_camera(world.vantage_pose("left"))
+    assert_same_frame(world, renderer)
+
