@@ -267,7 +267,9 @@ def test_with_autostart_off_the_grounder_waits_for_a_lifecycle_manager(pipeline,
     expressions = node.create_publisher(String, f"{ns}/snare/expression", qos.KEEP_EVERY)
 
     def state() -> int:
-        return pipeline.wait_future(get_state.call_async(GetState.Request()), 30, "the state").current_state.id
+        # Asked again until answered: a response can be dropped while discovery is under way ("failed to send
+        # response (timeout)"), and asking for the state changes nothing.
+        return pipeline.call_idempotent(get_state, GetState.Request(), 30, "the state").current_state.id
 
     def transition(transition_id: int) -> None:
         reply = pipeline.wait_future(change_state.call_async(ChangeState.Request(

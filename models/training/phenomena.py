@@ -12,6 +12,8 @@ import re
 from snare_ros.dataset.simsnare.language import COLOR_WORDS, COMPARATIVES, NUMBER_WORDS, PART_COMPARATIVES, PARTS
 
 PHENOMENA = ("negation", "comparative", "part colour", "count", "function", "plain")
+# Its own cue list, not models.negation's: the report must not find negation with the parser it evaluates
+# (any word ending in "n't" counts here, whether or not the negation scope knows it).
 NEGATIONS = frozenset({"not", "no", "without", "isn't", "aren't", "doesn't", "none", "never", "lacking", "nothing"})
 COMPARATIVE_WORDS = frozenset(w for words in (*COMPARATIVES.values(), *PART_COMPARATIVES.values()) for w in words) | {
     "thicker", "fatter", "skinnier", "heavier", "lighter", "rounder", "deeper", "shallower", "bulkier", "bigger",
