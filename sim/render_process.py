@@ -71,20 +71,34 @@ class RenderProcess:
         with self.lock:
             with world.lock:
                 state, scene = snapshot(world), world.scene
-            if self.conn is None or self.child is None or self.child.poll() is not None:
-                self.start()
-            try:
-                if state.scene_version == self.sent_version:
-                    scene = None
-                self.conn.send((scene, state, spec))
-                reply = self.conn.recv()
-            except (EOFError, OSError) as err:
-                self.stop()
-                raise RuntimeError(f"the render process ended: {err}") from err
-            if isinstance(reply, str):
-                raise RuntimeError(f"the render process failed: {reply}")
-            self.sent_version = state.scene_version
-            return reply
+            return self.ask(scene, state.scene_version, state, spec)
+
+    def prepare(self, world: SimWorld) -> None:
+        """Build the world's scene in the child now, not at its first frame (SimSNARE objects take up to a
+        second): the camera calls this while the arm moves, so that the look after the move does not wait."""
+        with self.lock:
+            with world.lock:
+                scene, version = world.scene, world.scene_version
+            if version != self.sent_version or not self.alive():
+                self.ask(scene, version, None, None)
+
+    def alive(self) -> bool:
+        return self.conn is not None and self.child is not None and self.child.poll() is None
+
+    def ask(self, scene: Scene, version: int, state: WorldState | None, spec: CameraSpec | None):
+        """The child's reply: a frame of state, or None for no state; the scene goes along if it is new there."""
+        if not self.alive():
+            self.start()
+        try:
+            self.conn.send((scene if version != self.sent_version else None, state, spec))
+            reply = self.conn.recv()
+        except (EOFError, OSError) as err:
+            self.stop()
+            raise RuntimeError(f"the render process ended: {err}") from err
+        if isinstance(reply, str):
+            raise RuntimeError(f"the render process failed: {reply}")
+        self.sent_version = version
+        return reply
 
     def start(self) -> None:
         self.stop()
@@ -156,7 +170,7 @@ def serve(conn: Connection) -> None:
         try:
             if scene is not None:
                 replica.load(scene)
-            conn.send(replica.render(state, spec))
+            conn.send(None if state is None else replica.render(state, spec))
         except Exception as err:  # a scene this world cannot build, a pose out of range: the caller says so
             conn.send(f"{type(err).__name__}: {err}")
 

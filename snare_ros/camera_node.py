@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from geometry_msgs.msg import PoseStamped
@@ -79,6 +80,8 @@ class CameraNode(Node):
         while not self.stopping:
             if self.world.moving and not self.settings.value.stream_while_moving:  # the first frame comes once it stops
                 due = time.monotonic()
+                if not self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering"):
+                    return
                 self.world.wait_stopped(MOTION_POLL_S)
                 continue
             if self.world.stopped_at > self.captured_at:  # the arm came to rest after the last frame: show it now
@@ -88,14 +91,19 @@ class CameraNode(Node):
                 self.wake.clear()
                 due = min(due, time.monotonic() + self.period)  # a shorter period applies at once
                 continue
-            try:
-                self.publish_frame()
-            except Exception as err:
-                if not self.context.ok():  # shut down by a signal before close() stopped this thread
-                    return
-                self.get_logger().error(f"frame not published: {type(err).__name__}: {err}",
-                                        throttle_duration_sec=5.0)
+            if not self.guarded(self.publish_frame, "frame not published"):
+                return
             due = max(due + self.period, time.monotonic())
+
+    def guarded(self, action: Callable[[], None], failure: str) -> bool:
+        """Run action, logging a failure instead of raising it; False once rclpy has shut down."""
+        try:
+            action()
+        except Exception as err:
+            if not self.context.ok():  # shut down by a signal before close() stopped this thread
+                return False
+            self.get_logger().error(f"{failure}: {type(err).__name__}: {err}", throttle_duration_sec=5.0)
+        return True
 
     @property
     def period(self) -> float:

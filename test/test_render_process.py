@@ -58,3 +58,13 @@ def test_a_render_process_that_died_is_started_again(world, renderer):
     world.move_camera(world.vantage_pose("left"))
     assert_same_frame(world, renderer)
 
+
+
+def test_a_scene_prepared_ahead_renders_without_being_sent_again(world, renderer):
+    world.load_scene(Scene((BALL, CAN)))
+    renderer.prepare(world)
+    assert renderer.sent_version == world.scene_version
+    renderer.prepare(world)  # nothing new: no request to the child
+    frame = renderer.capture(world, SPEC)
+    assert set(np.unique(frame.segmentation)) >= {world.objects["ball"], world.objects["can"]}
+    assert_same_frame(world, renderer)
