@@ -43,6 +43,11 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # rclpy raises RCLError, not ExternalShutdownException, where another thread shut the context down
+        # between the executor's check and its wait set (the grounder's signal thread did, in a CI run).
+        if executor.context.ok():
+            raise
     finally:
         executor.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         for node in nodes:
