@@ -137,7 +137,6 @@ class Replica:
 
     def __init__(self) -> None:
         self.world = SimWorld()
-        self.ids: dict[int, int] = {}  # body id here -> body id in the sim's world
 
     def load(self, scene: Scene) -> None:
         self.world.load_scene(scene, settle_seconds=0.0)
