@@ -1,6 +1,7 @@
 """Two pipelines under two namespaces on one ROS domain (two robots, one network): each answers from its own
 table, and nothing one publishes reaches the other."""
 
+import math
 from contextlib import ExitStack
 from dataclasses import replace
 
@@ -43,4 +44,7 @@ def test_each_robot_answers_from_its_own_table_and_hears_only_its_own_answers(ro
         client.spin_until(lambda c=client, a=answer: a.request_id in [r.request_id for r in c.results], 10,
                           "the answer on the namespace's referent topic")
         assert [r.request_id for r in client.results] == [answer.request_id]  # nothing of the other robot's
-    assert abs(answers[0].chosen_position.y + answers[1].chosen_position.y) < 0.02
+        # Within the box's own size of its centre: the position is of the surface the camera sees, and the
+        # two robots' cameras are not mirrored as their tables are.
+        seen, placed = (answer.chosen_position.x, answer.chosen_position.y), truth["red_box"]["position"][:2]
+        assert math.dist(seen, placed) < 0.04, (seen, placed)
