@@ -1,11 +1,17 @@
 """Caption pre-training of the offline encoder: which pairs are true, what a batch holds, the loss."""
 
+import json
+
+import cv2
 import numpy as np
+import pytest
 import torch
 from fixtures.synthetic import object_entry
 
 from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.snare_format import view_key
 from snare_ros.models.training.contrastive import CaptionSet, batch_images, contrastive_loss, true_of
+from snare_ros.models.training.train import pretraining_views
 
 
 def mug(color: str, handle_views: list[int]) -> dict:
@@ -54,3 +60,26 @@ def test_the_loss_rewards_aligned_pairs_and_counts_every_true_pair():
     logits = 10.0 * text @ image.T
     expected = -(logits.log_softmax(1).mean() + logits.T.log_softmax(1).mean()) / 2
     assert torch.isclose(contrastive_loss(text, image, scale, both), expected.float())
+
+
+def write_source(root, entries: dict[str, dict]) -> dict:
+    """objects.json and a flat-coloured views/ folder: a pre-training source."""
+    (root / "views").mkdir(parents=True)
+    for object_id in entries:
+        for v in range(NUM_VIEWS):
+            cv2.imwrite(str(root / "views" / f"{view_key(object_id, v)}.png"), np.full((16, 16, 3), 30 * v, np.uint8))
+    (root / "objects.json").write_text(json.dumps(entries))
+    return {"objects": str(root / "objects.json"), "views": str(root / "views")}
+
+
+def test_pre_training_sees_the_train_fold_and_every_object_of_a_caption_pool(tmp_path):
+    folds = {"train_mug": "train", "val_cup": "val", "test_box": "test"}
+    dataset = write_source(tmp_path / "dataset", {o: {**mug("red", [0]), "fold": f} for o, f in folds.items()})
+    pool = write_source(tmp_path / "pool", {f"pool_{f}": {**mug("blue", [1]), "fold": f} for f in folds.values()})
+    config = {**dataset, "caption_pools": [pool]}
+    objects, images = pretraining_views(config, 8, None)
+    assert [o["attributes"]["color"] for o in objects] == ["red", "blue", "blue", "blue"]
+    assert images.shape == (4, NUM_VIEWS, 8, 8, 3) and images[1, 3].mean() == 90
+    assert len(pretraining_views(dataset, 8, None)[0]) == 1, "never a val or test object of the dataset"
+    with pytest.raises(ValueError, match="another seed"):
+        pretraining_views({**dataset, "caption_pools": [dataset]}, 8, None)

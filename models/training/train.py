@@ -22,6 +22,7 @@ from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import torch
 import yaml
 from tqdm import tqdm
@@ -63,12 +64,30 @@ def load_config(path: str | Path, overrides: list[str]) -> dict:
     return config
 
 
-def train_fold_objects(path: Path) -> dict[str, dict]:
-    """SimSNARE's objects.json entries of the train fold: the only objects the encoder may see."""
-    objects = {o: entry for o, entry in json.loads(path.read_text()).items() if entry["fold"] == "train"}
-    if not objects:
-        raise ValueError(f"{path}: no train-fold objects to pre-train the encoder on")
-    return objects
+def pretraining_views(data_config: dict, resolution: int, cache_dir: Path | None) -> tuple[list[dict], np.ndarray]:
+    """The objects whose view captions pre-train the encoder, and their views: the dataset's train fold
+    (never a val or test object) and every object of each caption pool (`data.caption_pools`: SimSNARE
+    datasets of another seed, whose objects are other instances; CLIP's web images hold every category
+    of SNARE, a train fold's captions only its own)."""
+    sources = [(Path(data_config["objects"]), Path(data_config["views"]), True)]
+    sources += [(Path(pool["objects"]), Path(pool["views"]), False) for pool in data_config.get("caption_pools", [])]
+    objects: list[dict] = []
+    images: list[np.ndarray] = []
+    seen: set[str] = set()
+    for objects_file, views, train_only in sources:
+        entries = {o: e for o, e in json.loads(objects_file.read_text()).items()
+                   if e["fold"] == "train" or not train_only}
+        if not entries:
+            raise ValueError(f"{objects_file}: no objects to pre-train the encoder on")
+        clash = seen & set(entries)
+        if clash:
+            raise ValueError(f"{objects_file}: objects {sorted(clash)[:3]} are in another pre-training source too: "
+                             "a caption pool must be made with another seed")
+        ids = sorted(entries)
+        seen.update(ids)
+        objects += [entries[o] for o in ids]
+        images.append(load_view_images(views, ids, resolution, cache_dir))
+    return objects, np.concatenate(images)
 
 
 def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress: bool) -> tuple[dict, FeatureData,
@@ -82,12 +101,10 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     encoder_file = out_dir / "encoder.pt"
     cache_dir = Path(data_config.get("cache_dir", "data/cache"))
     if "encoder" in stages or not encoder_file.is_file():
-        objects = train_fold_objects(Path(data_config["objects"]))
-        ids = sorted(objects)
         contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"]})
-        images = load_view_images(data_config["views"], ids, contrastive.resolution, cache_dir)
-        encoder = train_encoder([objects[o] for o in ids], images, contrastive,
-                                seed=int(config.get("encoder_seed", 0)), progress=progress)
+        objects, images = pretraining_views(data_config, contrastive.resolution, cache_dir)
+        encoder = train_encoder(objects, images, contrastive, seed=int(config.get("encoder_seed", 0)),
+                                progress=progress)
         save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}, "dataset_version": version},
                         {"encoder": encoder})
     # Always the weights as stored (float16), so features match those of any later run and of the checkpoint.
