@@ -75,7 +75,8 @@ class RenderProcess:
 
     def prepare(self, world: SimWorld) -> None:
         """Build the world's scene in the child now, not at its first frame (SimSNARE objects take up to a
-        second): the camera calls this while the arm moves, so that the look after the move does not wait."""
+        second): the camera calls this as a scene loads, and while the arm moves (a child that died is
+        started again then), so that no look waits for it."""
         with self.lock:
             with world.lock:
                 scene, version = world.scene, world.scene_version

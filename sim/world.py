@@ -112,8 +112,11 @@ class SimWorld:
         self._trajectory: list[np.ndarray] = []
         self._stopped = threading.Event()
         self._stopped.set()
-        self.stop_listeners: list[Callable[[], None]] = []  # called on the clock's thread as a motion ends
+        self.stop_listeners: list[Callable[[], None]] = []  # called on the clock's thread as a shown motion ends
+        self.scene_listeners: list[Callable[[], None]] = []  # called by load_scene before it returns
         self.stopped_at = 0.0  # system-clock time the last motion ended: frames after it show where it went
+        self._show_end = True  # whether the motion in progress is shown as it ends (start_motion's show_end)
+        self.shown_stop_at = 0.0  # system-clock time the last shown motion ended
         self.stopped_sim_time = 0.0
 
     def close(self) -> None:
@@ -126,7 +129,8 @@ class SimWorld:
         """Replace the objects with scene's; a SceneError, raised before anything changes, refuses it.
 
         The arm goes back to the initial vantage point first: after a pre-grasp its fingers hang over the
-        table, where a new object could spawn inside them and make every later move unreachable.
+        table, where a new object could spawn inside them and make every later move unreachable. The scene
+        listeners run after the world's lock is released (a renderer elsewhere builds the scene then).
         """
         spawners, warnings = check_scene(scene)
         with self.lock:
@@ -137,7 +141,10 @@ class SimWorld:
             self.scene = scene
             self.scene_version += 1
             self.step(int(settle_seconds * PHYSICS_HZ))
-            return LoadedScene(dict(self.objects), warnings)
+            loaded = LoadedScene(dict(self.objects), warnings)
+        for listener in self.scene_listeners:
+            listener()
+        return loaded
 
     def clear_scene(self) -> None:
         with self.lock:
@@ -157,6 +164,7 @@ class SimWorld:
             home = self.panda.solve_ik(self.hand_goal(self.vantage_pose("initial")), self.config.tolerance)
             self.panda.set_joints(home)
             self._trajectory = [home]  # the next step ends the motion there, as a move's last waypoint does
+            self._show_end = False  # a look comes after a move, which shows its own end
 
     def ground_truth(self) -> list[dict]:
         """Name, body id, position and orientation (xyzw) of every object, for tests and benchmarks."""
@@ -177,8 +185,10 @@ class SimWorld:
                     if not self._trajectory:
                         self.stopped_at, self.stopped_sim_time = time.time(), self.sim_time + 1.0 / PHYSICS_HZ
                         self._stopped.set()
-                        for listener in self.stop_listeners:
-                            listener()
+                        if self._show_end:
+                            self.shown_stop_at = self.stopped_at
+                            for listener in self.stop_listeners:
+                                listener()
                 p.stepSimulation(physicsClientId=self.client)
                 self.sim_time += 1.0 / PHYSICS_HZ
 
@@ -242,9 +252,12 @@ class SimWorld:
         with self.lock:
             self._trajectory = [self.panda.joints()]
 
-    def start_motion(self, waypoints: list[np.ndarray]) -> None:
+    def start_motion(self, waypoints: list[np.ndarray], show_end: bool = True) -> None:
+        """Follow waypoints on the physics clock; show_end: the camera shows where the motion ends at once (a
+        look waits for that frame), rather than at its next period."""
         with self.lock:
             self._trajectory = list(waypoints) + [waypoints[-1]] * (PHYSICS_HZ // 2)
+            self._show_end = show_end
             self._stopped.clear()
 
     def move_camera(self, camera_goal: Pose) -> MoveResult:

@@ -161,7 +161,9 @@ class ArmNode(Node):
         and replaces it, so the arm never comes to rest in between (a rest would start a render, which holds
         the GIL and the world for a frame's time, that nobody looks at).
         """
-        self.world.start_motion(waypoints)
+        # A vantage goal's end is shown at once, for the look that waits for it; a pre-grasp's at the camera's
+        # next period (a frame at its end would be rendered and segmented while the next request's moves run).
+        self.world.start_motion(waypoints, show_end=goal_handle is not None)
         start_distance = max(current_pose().distance_to(target)[0], 1e-6)
         deadline = time.monotonic() + self.settings.value.motion_timeout
         while self.world.moving:

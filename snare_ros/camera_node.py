@@ -27,7 +27,8 @@ WORLD_FRAME = "world"
 
 @dataclass(frozen=True)
 class CameraConfig:
-    rate_hz: float = described(5.0, "Frames per second to render and publish", 0.01, 120.0, runtime=True)
+    rate_hz: float = described(2.0, "Frames per second to render and publish while the arm rests (a frame comes "
+                               "as soon as it stops, whatever the rate)", 0.01, 120.0, runtime=True)
     publish_segmentation: bool = described(
         False, "Also publish pybullet's body-id segmentation (ground truth, for evaluation only)")
     stream_while_moving: bool = described(
@@ -60,7 +61,8 @@ class CameraNode(Node):
         # would hold the GIL for a frame's time, stalling the arm's goals and results and every service.
         self.renderer = RenderProcess()
         self.captured_at = 0.0  # system-clock time of the last frame's capture
-        world.stop_listeners.append(self.wake.set)  # a motion that ends while the camera waits wakes it
+        world.stop_listeners.append(self.wake.set)  # a shown motion that ends while the camera waits wakes it
+        world.scene_listeners.append(self.prepare_scene)
         self.stopping = False
         self.streamer = threading.Thread(target=self.stream, name="camera", daemon=True)
         self.streamer.start()
@@ -71,20 +73,20 @@ class CameraNode(Node):
 
         By default no frames while the arm moves: in the simulator a render takes a core the physics needs,
         the segmenter would spend its own on views nobody asks for, and the first frame after the arm
-        stops would queue behind them; it comes as soon as the arm stops, even where the camera was waiting
-        out a period the whole motion fit in. A real camera streams on its own hardware regardless
-        (stream_while_moving does so here). A frame that fails is logged and the next
-        one is tried: the thread must not die while the node stays up.
+        stops would queue behind them; it comes as soon as the arm reaches a vantage point, even where the
+        camera was waiting out a period the whole motion fit in (after a pre-grasp, a period later). A real
+        camera streams on its own hardware regardless (stream_while_moving does so here). A frame that fails
+        is logged and the next one is tried: the thread must not die while the node stays up.
         """
         due = time.monotonic()
         while not self.stopping:
             if self.world.moving and not self.settings.value.stream_while_moving:  # the first frame comes once it stops
-                due = time.monotonic()
+                due = time.monotonic() + self.period  # or a period after, where its end is not shown
                 if not self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering"):
                     return
                 self.world.wait_stopped(MOTION_POLL_S)
                 continue
-            if self.world.stopped_at > self.captured_at:  # the arm came to rest after the last frame: show it now
+            if self.world.shown_stop_at > self.captured_at:  # the arm reached a vantage after the last frame: show it
                 due = time.monotonic()
             if time.monotonic() < due:
                 self.wake.wait(due - time.monotonic())
@@ -105,6 +107,12 @@ class CameraNode(Node):
             self.get_logger().error(f"{failure}: {type(err).__name__}: {err}", throttle_duration_sec=5.0)
         return True
 
+    def prepare_scene(self) -> None:
+        """Build a newly loaded scene in the render process before the load returns: the scene's ground truth
+        then goes out once a frame can show it (the first look after a new scene waited up to 1 s for the
+        build, which in-process rendering never pays)."""
+        self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering")
+
     @property
     def period(self) -> float:
         return 1.0 / self.settings.value.rate_hz
@@ -114,6 +122,7 @@ class CameraNode(Node):
         self.wake.set()
         self.streamer.join(timeout=5.0)
         self.world.stop_listeners.remove(self.wake.set)
+        self.world.scene_listeners.remove(self.prepare_scene)
         self.renderer.close()
 
     def publish_frame(self) -> None:

@@ -68,3 +68,19 @@ def test_a_scene_prepared_ahead_renders_without_being_sent_again(world, renderer
     frame = renderer.capture(world, SPEC)
     assert set(np.unique(frame.segmentation)) >= {world.objects["ball"], world.objects["can"]}
     assert_same_frame(world, renderer)
+
+
+def test_the_camera_node_builds_a_new_scene_in_its_render_process_before_the_load_returns(ros):
+    """The sim publishes a scene's ground truth after its load: the first look then waits for no build."""
+    from snare_ros.camera_node import CameraNode
+
+    world = SimWorld()
+    camera = CameraNode(world)
+    try:
+        for scene in (Scene((BOX, CAN)), Scene((BALL,))):
+            world.load_scene(scene)
+            assert camera.renderer.sent_version == world.scene_version
+    finally:
+        camera.close()
+        camera.destroy_node()
+        world.close()

@@ -123,3 +123,21 @@ def test_scene_json_round_trip_and_bad_objects(tmp_path):
         SceneObject("x", 0.5, 0.0, shape="torus")
     with pytest.raises(ValueError, match="cannot read scene file"):
         Scene.load(tmp_path / "missing.json")
+
+
+def test_only_a_shown_motion_end_reaches_the_stop_listeners(world):
+    """The camera renders at once where a look waits (a vantage move), not after a pre-grasp or a new scene."""
+    heard = []
+    world.stop_listeners.append(lambda: heard.append(world.stopped_at))
+    try:
+        for show_end in (False, True):
+            shown_before = world.shown_stop_at
+            world.start_motion(world.plan_camera_move(world.vantage_pose("left" if show_end else "right")), show_end)
+            while world.moving:
+                world.step(50)
+            assert (world.shown_stop_at > shown_before) is show_end and len(heard) == int(show_end)
+        world.load_scene(world.scene)  # the arm is put home at once: nobody looks at that
+        world.step()
+        assert len(heard) == 1 and world.stopped_at > heard[0]
+    finally:
+        world.stop_listeners.clear()
