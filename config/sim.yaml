@@ -22,7 +22,7 @@
     vantages.far_right: [-45.0, 60.0, 0.45]  # Vantage point 'far_right': azimuth and elevation (degrees) and distance (metres) from the workspace centre (run time)
 /**/camera:
   ros__parameters:
-    rate_hz: 2.0  # Frames per second to render and publish while the arm rests (a frame comes as soon as it stops, whatever the rate) ([0.01, 120]; run time)
+    rate_hz: 2.0  # Frames per second to render and publish while the arm rests (a frame comes as soon as it reaches a vantage point, whatever the rate) ([0.01, 120]; run time)
     publish_segmentation: false  # Also publish pybullet's body-id segmentation (ground truth, for evaluation only)
     stream_while_moving: false  # Render frames while the arm moves too (for a viewer; slows the simulated arm on a small CPU) (run time)
     width: 640  # Image width in pixels ([1, 4096])

@@ -28,7 +28,7 @@ WORLD_FRAME = "world"
 @dataclass(frozen=True)
 class CameraConfig:
     rate_hz: float = described(2.0, "Frames per second to render and publish while the arm rests (a frame comes "
-                               "as soon as it stops, whatever the rate)", 0.01, 120.0, runtime=True)
+                               "as soon as it reaches a vantage point, whatever the rate)", 0.01, 120.0, runtime=True)
     publish_segmentation: bool = described(
         False, "Also publish pybullet's body-id segmentation (ground truth, for evaluation only)")
     stream_while_moving: bool = described(
