@@ -82,7 +82,7 @@ class CameraNode(Node):
         while not self.stopping:
             if self.world.moving and not self.settings.value.stream_while_moving:  # the first frame comes once it stops
                 due = time.monotonic() + self.period  # or a period after, where its end is not shown
-                if not self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering"):
+                if not self.prepare_scene():
                     return
                 self.world.wait_stopped(MOTION_POLL_S)
                 continue
@@ -107,11 +107,13 @@ class CameraNode(Node):
             self.get_logger().error(f"{failure}: {type(err).__name__}: {err}", throttle_duration_sec=5.0)
         return True
 
-    def prepare_scene(self) -> None:
-        """Build a newly loaded scene in the render process before the load returns: the scene's ground truth
-        then goes out once a frame can show it (the first look after a new scene waited up to 1 s for the
-        build, which in-process rendering never pays)."""
-        self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering")
+    def prepare_scene(self) -> bool:
+        """Build the world's scene in the render process if it lacks it; False once rclpy has shut down.
+
+        Called as a scene loads, before the load returns: the scene's ground truth then goes out once a
+        frame can show it (the first look after a new scene waited up to 1 s for the build, which
+        in-process rendering never pays); and while the arm moves, for a render process started again."""
+        return self.guarded(lambda: self.renderer.prepare(self.world), "scene not built for rendering")
 
     @property
     def period(self) -> float:
