@@ -1,6 +1,6 @@
 """Where a request's time goes through the running ROS pipeline, against the same requests in-process.
 
-    .venv/bin/python benchmarks/pipeline.py [--requests 6] [--dataset /tmp/tiny] [--rtf 1 8]
+    .venv/bin/python benchmarks/pipeline.py [--requests 6] [--dataset /tmp/tiny] [--rtf 1 8] [--camera-rate 5]
 
 Seeded scenes of 2-3 SimSNARE test-fold objects (as the demo sets them up) and their expressions are
 answered twice: in this process (SimRobot, the segmenter and the selector, no ROS; the arm moves as fast
@@ -140,6 +140,8 @@ def main() -> None:
                         help="SimSNARE dataset (built with the tiny preset if missing)")
     parser.add_argument("--rtf", type=float, nargs="+", default=[1.0, 8.0], help="real-time factors to run at")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--camera-rate", type=float, default=0.0,
+                        help="the camera's rate_hz while the arm rests (0: config/sim.yaml's)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(101, 200)))
     os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_dir() / "fastdds.xml"))
@@ -159,6 +161,8 @@ def main() -> None:
         group.start("grounder")
         client = PipelineClient("pipeline_bench")
         client.wait_ready()
+        if args.camera_rate:
+            client.set_parameters("camera", rate_hz=args.camera_rate)
         client.ask("warm up", timeout=180)  # the first request builds the selector (asks the arm its vantages)
         for rtf in args.rtf:
             client.set_parameters("sim", real_time_factor=rtf)
