@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 from collections.abc import Callable, Sequence
 
@@ -37,6 +38,11 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
         nodes = make_nodes()
         for node in nodes:
             executor.add_node(node)
+        # What starting made (modules, the model, the world) lives as long as the process. Left to the
+        # collector, every full collection scanned it: 0.5 s in the grounder (450,000 objects), 0.06-0.12 s
+        # in the segmenter, stalling every thread of the process while a request waited.
+        gc.collect()
+        gc.freeze()
         executor.spin()
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr, flush=True)

@@ -1,5 +1,7 @@
 """The procedural object library: deterministic, within the robot's size limits, loadable into pybullet."""
 
+import gc
+
 import numpy as np
 import pybullet as p
 import pytest
@@ -104,3 +106,18 @@ def test_spawned_object_rests_upright_and_segments_as_one_body(plane_world, cate
     ids = np.where(ids >= 0, ids & ((1 << 24) - 1), -1)
     assert (ids == body).sum() > 50
     assert set(np.unique(ids)) <= {-1, plane, body}
+
+
+def test_spawning_leaves_nothing_for_the_garbage_collector_to_scan(plane_world):
+    client, _ = plane_world
+    """pybullet keeps a reference to every row of a mesh argument; as list rows they piled up in every
+    process that loads scenes and made each full collection slower (0.17 s after five scenes)."""
+    model = build_object("drawer_unit", 3)
+    spawn_object(client, model, (0.5, 0.0), 0.0)
+    gc.collect()
+    before = len(gc.get_objects())
+    for _ in range(5):
+        spawn_object(client, model, (0.5, 0.0), 0.0)
+    gc.collect()
+    vertices = sum(len(part.render_arrays()[0]) for part in model.parts)
+    assert len(gc.get_objects()) - before < 0.05 * 5 * vertices

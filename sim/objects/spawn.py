@@ -20,14 +20,18 @@ def spawn_object(client_id: int, model: ObjectModel, xy: tuple[float, float], ya
     the segmentation buffer shows the one body id on every pixel of the object. The base's inertial
     frame sits on the object's vertical axis, so getBasePositionAndOrientation gives the object's
     x, y and yaw (its z is the first part's mid-height, not 0).
+
+    Meshes go to pybullet as arrays, not lists: pybullet keeps a reference to every row of a mesh
+    argument. Rows of a list are lists, which the garbage collector scans in every full collection (a
+    scene load left 14,000 of them, and the sim process's full collections grew to 0.17 s); rows of an
+    array are not scanned.
     """
     visuals, collisions, masses, centres = [], [], [], []
     for part in model.parts:
         vertices, indices, normals = part.render_arrays()
-        visuals.append(p.createVisualShape(p.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist(),
-                                           normals=normals.tolist(), rgbaColor=part.rgba,
-                                           physicsClientId=client_id))
-        collisions.append(p.createCollisionShape(p.GEOM_MESH, vertices=np.asarray(part.mesh.vertices).tolist(),
+        visuals.append(p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, normals=normals,
+                                           rgbaColor=part.rgba, physicsClientId=client_id))
+        collisions.append(p.createCollisionShape(p.GEOM_MESH, vertices=np.asarray(part.mesh.vertices, float),
                                                  physicsClientId=client_id))
         masses.append(max(float(np.prod(part.mesh.extents)) * FILL_FRACTION * BODY_DENSITY_KG_M3, MIN_PART_MASS_KG))
         centres.append(np.asarray(part.mesh.bounds).mean(axis=0).tolist())
