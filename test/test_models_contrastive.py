@@ -10,7 +10,14 @@ from fixtures.synthetic import object_entry
 
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.snare_format import view_key
-from snare_ros.models.training.contrastive import CaptionSet, batch_images, contrastive_loss, true_of
+from snare_ros.models.training.contrastive import (
+    CaptionSet,
+    ContrastiveConfig,
+    batch_images,
+    contrastive_loss,
+    train_encoder,
+    true_of,
+)
 from snare_ros.models.training.train import pretraining_views
 
 
@@ -83,3 +90,19 @@ def test_pre_training_sees_the_train_fold_and_every_object_of_a_caption_pool(tmp
     assert len(pretraining_views(dataset, 8, None)[0]) == 1, "never a val or test object of the dataset"
     with pytest.raises(ValueError, match="another seed"):
         pretraining_views({**dataset, "caption_pools": [dataset]}, 8, None)
+
+
+def test_the_part_read_out_sees_part_facts_only_and_reaches_the_image_net():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    objects[1]["attributes"]["parts"].pop("handle")
+    captions = CaptionSet.build(objects, per_view=2, rng=np.random.default_rng(0))
+    facts = {i: fact for fact, i in captions.vocabulary.items()}
+    read = [facts[int(i)] for i in captions.part_columns()]
+    assert "part:handle" in read and "lacks:handle" in read
+    assert all(f.split(":")[0] in ("part", "lacks") for f in read)
+    assert not any(f.startswith(("color:", "noun:", "view:")) for f in read)
+    images = np.random.default_rng(1).integers(0, 255, (2, NUM_VIEWS, 16, 16, 3), dtype=np.uint8)
+    weights = [train_encoder(objects, images, ContrastiveConfig(epochs=1, batch_size=4, resolution=16,
+                                                                part_loss_weight=w), progress=False)
+               .image_net.readout.weight for w in (0.0, 5.0)]
+    assert not torch.equal(*weights), "the part loss changes what the image net learns"

@@ -24,6 +24,7 @@ from snare_ros.dataset.simsnare.captions import object_captions, view_facts
 from snare_ros.dataset.snare_format import view_key
 
 from ..encoders import MiniLMCNNEncoder, PhraseTable, minilm_embeddings, resize_crops
+from ..heads import FEATURE_DIM, normalise
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,10 @@ class ContrastiveConfig:
     resolution: int = 64
     max_shift: int = 3
     captions_per_view: int = 3
+    # Weight of a linear read-out of each view's part facts (part:<role>, lacks:<role>) from its image feature:
+    # one classifier per part role across every category, so the features say "has a lid" in a way that does
+    # not depend on the category (the probes: part presence carries poorly to unseen categories). 0 = off.
+    part_loss_weight: float = 0.0
 
 
 def load_view_images(views_dir: str | Path, object_ids: list[str], resolution: int,
@@ -76,6 +81,12 @@ class CaptionSet:
     caption_facts: torch.Tensor  # [C, F] float 0/1
     image_facts: torch.Tensor  # [O * 8, F] float 0/1
     captions_of_image: list[torch.Tensor]  # flat image index -> caption rows
+    vocabulary: dict[str, int]  # fact -> column
+
+    def part_columns(self) -> torch.Tensor:
+        """Columns of the facts about parts: which a view shows, which its object lacks."""
+        return torch.tensor([i for fact, i in self.vocabulary.items() if fact.split(":")[0] in ("part", "lacks")],
+                            dtype=torch.long)
 
     @classmethod
     def build(cls, objects: list[dict], per_view: int, rng: np.random.Generator) -> CaptionSet:
@@ -98,7 +109,7 @@ class CaptionSet:
         order = torch.argsort(image_of_caption, stable=True)
         counts = torch.bincount(image_of_caption, minlength=len(images)).tolist()
         return cls([c[1] for c in captions], image_of_caption, multi_hot([c[2] for c in captions]),
-                   multi_hot(images), list(order.split(counts)))
+                   multi_hot(images), list(order.split(counts)), vocabulary)
 
 
 def true_of(caption_facts: torch.Tensor, image_facts: torch.Tensor) -> torch.Tensor:
@@ -144,7 +155,10 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     flat_images = torch.from_numpy(images).flatten(0, 1)
     encoder = MiniLMCNNEncoder(config.resolution)
     scale = torch.nn.Parameter(torch.tensor(float(np.log(1 / 0.07))))
-    optimiser = torch.optim.AdamW([*encoder.parameters(), scale], lr=config.lr, weight_decay=config.weight_decay)
+    part_columns = captions.part_columns()
+    part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns))
+    parameters = [*encoder.parameters(), scale, *(part_readout.parameters() if config.part_loss_weight else [])]
+    optimiser = torch.optim.AdamW(parameters, lr=config.lr, weight_decay=config.weight_decay)
     steps = config.epochs * ((len(flat_images) + config.batch_size - 1) // config.batch_size)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=config.lr, total_steps=steps)
     bar = tqdm(total=steps, desc="contrastive encoder", disable=not progress)
@@ -155,9 +169,12 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
             rows = torch.stack([options[torch.randint(len(options), (1,), generator=generator)][0]
                                 for options in (captions.captions_of_image[i] for i in members.tolist())])
             positive = true_of(captions.caption_facts[rows], captions.image_facts[members])
-            loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings),
-                                    encoder.image_net(shifted(flat_images[members], config.max_shift, generator)),
+            image_features = encoder.image_net(shifted(flat_images[members], config.max_shift, generator))
+            loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings), image_features,
                                     scale, positive)
+            if config.part_loss_weight:
+                loss = loss + config.part_loss_weight * F.binary_cross_entropy_with_logits(
+                    part_readout(normalise(image_features)), captions.image_facts[members][:, part_columns])
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
