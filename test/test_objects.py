@@ -109,9 +109,9 @@ def test_spawned_object_rests_upright_and_segments_as_one_body(plane_world, cate
 
 
 def test_spawning_leaves_nothing_for_the_garbage_collector_to_scan(plane_world):
-    client, _ = plane_world
     """pybullet keeps a reference to every row of a mesh argument; as list rows they piled up in every
     process that loads scenes and made each full collection slower (0.17 s after five scenes)."""
+    client, _ = plane_world
     model = build_object("drawer_unit", 3)
     spawn_object(client, model, (0.5, 0.0), 0.0)
     gc.collect()

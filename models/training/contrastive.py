@@ -85,7 +85,7 @@ class CaptionSet:
 
     def part_columns(self) -> torch.Tensor:
         """Columns of the facts about parts: which a view shows, which its object lacks."""
-        return torch.tensor([i for fact, i in self.vocabulary.items() if fact.split(":")[0] in ("part", "lacks")],
+        return torch.tensor([i for fact, i in self.vocabulary.items() if fact.startswith(("part:", "lacks:"))],
                             dtype=torch.long)
 
     @classmethod
@@ -156,8 +156,8 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     encoder = MiniLMCNNEncoder(config.resolution)
     scale = torch.nn.Parameter(torch.tensor(float(np.log(1 / 0.07))))
     part_columns = captions.part_columns()
-    part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns))
-    parameters = [*encoder.parameters(), scale, *(part_readout.parameters() if config.part_loss_weight else [])]
+    part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns)) if config.part_loss_weight else None
+    parameters = [*encoder.parameters(), scale, *(part_readout.parameters() if part_readout else [])]
     optimiser = torch.optim.AdamW(parameters, lr=config.lr, weight_decay=config.weight_decay)
     steps = config.epochs * ((len(flat_images) + config.batch_size - 1) // config.batch_size)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=config.lr, total_steps=steps)
@@ -172,7 +172,7 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
             image_features = encoder.image_net(shifted(flat_images[members], config.max_shift, generator))
             loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings), image_features,
                                     scale, positive)
-            if config.part_loss_weight:
+            if part_readout is not None:
                 loss = loss + config.part_loss_weight * F.binary_cross_entropy_with_logits(
                     part_readout(normalise(image_features)), captions.image_facts[members][:, part_columns])
             optimiser.zero_grad()
