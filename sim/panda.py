@@ -14,6 +14,7 @@ from .geometry import Pose
 
 ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
+MOVABLE_JOINTS = ARM_JOINTS + FINGER_JOINTS  # every other joint of panda.urdf is fixed
 HAND_LINK = 8
 REST_POSTURE = (0.0, -0.6, 0.0, -2.4, 0.0, 1.9, 0.785)
 MAX_JOINT_SPEED = 1.0

@@ -23,6 +23,7 @@ import pybullet as p
 
 from .camera import CameraSpec, Frame, render
 from .geometry import Pose
+from .panda import MOVABLE_JOINTS
 from .scene import Scene
 from .world import SimWorld
 
@@ -44,10 +45,8 @@ def snapshot(world: SimWorld) -> WorldState:
     """The world's state as one consistent moment (under its lock)."""
     with world.lock:
         robot = world.panda.body
-        movable = [j for j in range(p.getNumJoints(robot, physicsClientId=world.client))
-                   if p.getJointInfo(robot, j, physicsClientId=world.client)[2] != p.JOINT_FIXED]
-        joints = {j: s[0] for j, s in zip(movable, p.getJointStates(robot, movable, physicsClientId=world.client),
-                                          strict=True)}
+        states = p.getJointStates(robot, MOVABLE_JOINTS, physicsClientId=world.client)
+        joints = {j: s[0] for j, s in zip(MOVABLE_JOINTS, states, strict=True)}
         poses = {name: p.getBasePositionAndOrientation(body, physicsClientId=world.client)
                  for name, body in world.objects.items()}
         bodies = {"table": world.table, "robot": robot, **world.objects}

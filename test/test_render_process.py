@@ -1,10 +1,11 @@
 """Frames rendered in a child process: the same pixels as a render in the sim's own process."""
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from snare_ros.sim.camera import CameraSpec
-from snare_ros.sim.render_process import RenderProcess
+from snare_ros.sim.render_process import RenderProcess, snapshot
 from snare_ros.sim.scene import Scene, SceneObject
 from snare_ros.sim.world import SimWorld
 
@@ -35,6 +36,13 @@ def assert_same_frame(world: SimWorld, renderer: RenderProcess) -> None:
     np.testing.assert_allclose(there.depth, here.depth, equal_nan=True, atol=1e-6)
     np.testing.assert_array_equal(there.segmentation, here.segmentation)  # the sim's body ids, not the child's
     assert there.camera_pose.distance_to(here.camera_pose) == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_a_snapshot_holds_every_joint_the_panda_can_move(world):
+    robot, client = world.panda.body, world.client
+    movable = {j for j in range(p.getNumJoints(robot, physicsClientId=client))
+               if p.getJointInfo(robot, j, physicsClientId=client)[2] != p.JOINT_FIXED}
+    assert set(snapshot(world).joints) == movable
 
 
 def test_frames_match_across_scenes_and_arm_moves(world, renderer):
