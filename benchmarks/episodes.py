@@ -1,7 +1,7 @@
 """The paper's robot experiment at scale, paired: every method answers the same seeded episodes from the same views.
 
     .venv/bin/python benchmarks/episodes.py [--episodes 300] [--dataset data/simsnare] [--checkpoint PATH]
-        [--expressions simsnare|metric-size]
+        [--expressions simsnare|metric-size] [--baseline-checkpoint PATH]
 
 Each episode puts a test record's two objects at random orientations in front of the simulated Panda; every
 method answers the record's expression through the segmenter (never ground truth) and the arm. The view from
@@ -13,7 +13,9 @@ against one for each head, next-best-view against a random second view, the defa
 size; each with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
 --expressions metric-size each episode's expression is instead one about a clear difference (25%) in the two
 objects' true height, footprint or size ("the taller one"); drafted episodes without one are skipped. Accuracy is also
-split by the number of candidates the first view had. The last line of stdout is the JSON of figures.
+split by the number of candidates the first view had. --baseline-checkpoint adds each head on one and two views
+from another checkpoint, paired with the same methods of --checkpoint on the same views (what a retrained
+model buys on the robot). The last line of stdout is the JSON of figures.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ class Method:
     views: int
     policy: str
     metric_size: bool = True
+    baseline: bool = False  # the head of --baseline-checkpoint
 
 
 METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
@@ -63,6 +66,9 @@ PAIRS = (("zero-shot, two views", "zero-shot, one view"), ("MATCH, two views", "
          ("LaGOR, two views (default)", "LaGOR, one view"),
          ("LaGOR, next-best-view", "LaGOR, random second view"),
          ("LaGOR, two views (default)", "LaGOR, two views, no metric size"))
+BASELINE = ", baseline checkpoint"
+BASELINE_METHODS = tuple(Method(m.name + BASELINE, m.head, m.views, m.policy, baseline=True)
+                         for m in METHODS if m.policy == "fixed" and m.metric_size)
 # --expressions metric-size: what a person at the table says of two objects that differ in measured size.
 # The words are plain English size adjectives (so also the ones snare_ros.metric_size reads).
 METRIC_PHRASES = {("height", 1): ("the taller one", "the tall object", "pick the taller of the two"),
@@ -181,6 +187,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300, help="number of seeded episodes")
     parser.add_argument("--dataset", type=Path, default=Path("data/simsnare"), help="SimSNARE dataset")
     parser.add_argument("--checkpoint", default=None, help="grounding checkpoint (default: the shipped one)")
+    parser.add_argument("--baseline-checkpoint", help="a checkpoint whose heads answer the same views beside them")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--expressions", choices=("simsnare", "metric-size"), default="simsnare",
                         help="the records' own expressions, or ones about a clear difference in measured size")
@@ -191,16 +198,19 @@ def main() -> None:
     # first --episodes of them with a clear size difference.
     drafts = [rng.choice(records) for _ in range(args.episodes * (METRIC_DRAFTS if args.expressions == "metric-size"
                                                                     else 1))]
-    models = {h: load_grounding_model(args.checkpoint, head=h) for h in {m.head for m in METHODS}}
-    selectors = {m.name: ReferentSelector(models[m.head], SelectorConfig(
+    methods = METHODS + (BASELINE_METHODS if args.baseline_checkpoint else ())
+    pairs = PAIRS + tuple((m.name.removesuffix(BASELINE), m.name) for m in methods if m.baseline)
+    models = {(m.baseline, m.head): load_grounding_model(args.baseline_checkpoint if m.baseline else args.checkpoint,
+                                                         head=m.head) for m in methods}
+    selectors = {m.name: ReferentSelector(models[m.baseline, m.head], SelectorConfig(
         num_views=m.views, policy=m.policy, metric_size=m.metric_size), seed=args.seed)
-        for m in METHODS}
+        for m in methods}
     world = SimWorld()
     robot = SharedViewsRobot(world)
-    right = {m.name: [] for m in METHODS}
-    views = {m.name: [] for m in METHODS}
-    failed = {m.name: 0 for m in METHODS}
-    model_s = {m.name: 0.0 for m in METHODS}
+    right = {m.name: [] for m in methods}
+    views = {m.name: [] for m in methods}
+    failed = {m.name: 0 for m in methods}
+    model_s = {m.name: 0.0 for m in methods}
     first_count: list[int] = []
     redrawn = 0
     start = time.monotonic()
@@ -220,7 +230,7 @@ def main() -> None:
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         robot.objects = len(record.objects)
         robot.new_scene()
-        for method in METHODS:
+        for method in methods:
             answer = selectors[method.name].answer(expression, robot)
             chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
             right[method.name].append(answer.chosen_id != 0 and chosen == record.objects[target])
@@ -237,7 +247,8 @@ def main() -> None:
     if n == 0:
         raise SystemExit(f"none of the {skipped} drafted episodes had a clear size difference: ask for more episodes")
     figures = {"episodes": n, "expressions": args.expressions, "without_a_clear_size_difference": skipped,
-               "dataset": str(args.dataset), "seed": args.seed,
+               "dataset": str(args.dataset), "seed": args.seed, "checkpoint": args.checkpoint,
+               "baseline_checkpoint": args.baseline_checkpoint,
                "wall_s": round(time.monotonic() - start), "views_rendered": robot.views, "placements_redrawn": redrawn,
                "render_s_per_episode": round(robot.rendering / n, 3),
                "segmentation_s_per_episode": round(robot.segmentation / n, 3),
@@ -252,9 +263,9 @@ def main() -> None:
                 str(c): [sum(h for h, k in zip(hits, first_count, strict=True) if k == c), first_count.count(c)]
                 for c in counts}}
         low, high = figures["methods"][name]["ci95"]
-        print(f"{name:34} accuracy {sum(hits) / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(views[name]):.2f}",
+        print(f"{name:48} accuracy {sum(hits) / n:.3f} [{low:.3f}, {high:.3f}]  views {np.mean(views[name]):.2f}",
               flush=True)
-    for first, second in PAIRS:
+    for first, second in pairs:
         figures["pairs"][f"{first} vs {second}"] = result = paired(right[first], right[second])
         print(f"{first} vs {second}: {result['difference']:+.3f} {result['ci95']}, flips "
               f"+{result['right_only_first']}/-{result['right_only_second']}, McNemar p={result['p_mcnemar']}",

@@ -1,0 +1,127 @@
+"""Two grounding checkpoints on the same SimSNARE records, paired: what a retrained model buys, and where.
+
+    .venv/bin/python benchmarks/checkpoints.py --baseline OLD.pt [--candidate NEW.pt] [--dataset data/simsnare_full]
+        [--folds val,test] [--heads zero-shot,match,lagor] [--records N] [--seed 0]
+
+Each checkpoint's own encoder makes the features of the dataset's folds (kept under data/features/, keyed by
+checkpoint and dataset); each head named is run the paper's way (all 8 start views, the head's own view count, the same
+random second views for both checkpoints). A model's score on a record is its accuracy over the 8 start views,
+so records, not start views, are the paired units: the difference per fold, split and phenomenon is the mean
+of the per-record differences, with a 95% interval and a paired t-test; "flips" count the records one
+checkpoint gets right more often than the other. Splits: all, visual, blind; phenomena are
+models/training/phenomena.py's (from the words alone). --candidate defaults to the shipped checkpoint. The
+last line of stdout is the JSON of figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from scipy import stats
+
+from snare_ros.dataset.simsnare.generate import dataset_version
+from snare_ros.models.checkpoint import read_checkpoint
+from snare_ros.models.encoders import MiniLMCNNEncoder
+from snare_ros.models.grounding import DEFAULT_CHECKPOINT, load_grounding_model, load_head
+from snare_ros.models.training.extract import extract_features
+from snare_ros.models.training.features import FeatureFold
+from snare_ros.models.training.loop import evaluate
+from snare_ros.models.training.phenomena import PHENOMENA, phenomena
+
+FEATURES_ROOT = Path("data/features")
+
+
+def fold_features(checkpoint: Path, dataset: Path, folds: list[str]) -> dict[str, FeatureFold]:
+    """The folds' features under the checkpoint's own encoder (extracted once, then read back)."""
+    encoder = load_grounding_model(checkpoint, "zero-shot").encoder
+    if not isinstance(encoder, MiniLMCNNEncoder):
+        raise SystemExit(f"{checkpoint}: holds a {encoder.kind!r} encoder; this compares the offline MiniLM + CNN")
+    digest = hashlib.sha256(checkpoint.read_bytes() + str(dataset.resolve()).encode()).hexdigest()[:12]
+    paths = {name: dataset / f"{name}.json" for name in folds}
+    data = extract_features(encoder, paths, dataset / "views", FEATURES_ROOT / f"checkpoint-{digest}",
+                            Path("data/cache"), progress=False, dataset_version=dataset_version(list(paths.values())))
+    return data.load()
+
+
+def record_scores(checkpoint: Path, folds: dict[str, FeatureFold], heads: list[str], seed: int,
+                  rows: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+    """head -> fold -> each chosen record's accuracy over the 8 start views."""
+    meta, tensors = read_checkpoint(checkpoint)
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for kind in heads:
+        head = load_head(checkpoint, kind, meta, tensors)
+        for name, fold in folds.items():
+            probabilities = evaluate(head, fold, meta["heads"][kind]["views"], seed).probabilities
+            correct = probabilities.argmax(-1) == fold.labels.numpy()
+            out.setdefault(kind, {})[name] = correct[:, rows[name]].mean(axis=0)
+    return out
+
+
+def paired(baseline: np.ndarray, candidate: np.ndarray) -> dict:
+    """Mean per-record difference (points), its 95% interval, a paired t-test and the flips each way."""
+    diff = 100.0 * (candidate - baseline)
+    n = len(diff)
+    mean = float(diff.mean()) if n else float("nan")
+    half = float(stats.t.ppf(0.975, n - 1) * diff.std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
+    p = float(stats.ttest_rel(candidate, baseline).pvalue) if n > 1 and diff.any() else 1.0
+    return {"n": n, "baseline": round(100.0 * float(baseline.mean()), 2),
+            "candidate": round(100.0 * float(candidate.mean()), 2), "difference": round(mean, 2),
+            "interval": [round(mean - half, 2), round(mean + half, 2)], "p": p,
+            "flips": [int((diff < 0).sum()), int((diff > 0).sum())]}
+
+
+def groups(fold: FeatureFold, rows: np.ndarray) -> dict[str, np.ndarray]:
+    """Record masks (over the chosen rows) of each split and phenomenon, and of each split within negation."""
+    visual = fold.visual.numpy()[rows]
+    shown = [phenomena(fold.records[i].annotation) for i in rows]
+    masks = {"all": np.ones(len(rows), bool), "visual": visual, "blind": ~visual}
+    for name in PHENOMENA:
+        masks[name] = np.array([name in s for s in shown])
+    masks["negation, blind"] = masks["negation"] & ~visual
+    masks["plain, blind"] = masks["plain"] & ~visual
+    return {name: mask for name, mask in masks.items() if mask.any()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--baseline", type=Path, required=True)
+    parser.add_argument("--candidate", type=Path, default=DEFAULT_CHECKPOINT)
+    parser.add_argument("--dataset", type=Path, default=Path("data/simsnare_full"))
+    parser.add_argument("--folds", default="val,test")
+    parser.add_argument("--heads", default="zero-shot,match,lagor")
+    parser.add_argument("--records", type=int, help="at most this many records per fold (a seeded sample)")
+    parser.add_argument("--seed", type=int, default=0, help="seeds the random second views and the sample")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    start = time.perf_counter()
+    folds, heads = args.folds.split(","), args.heads.split(",")
+    features = {path: fold_features(path, args.dataset, folds) for path in (args.baseline, args.candidate)}
+    reference = features[args.baseline]
+    rng = np.random.default_rng(args.seed)
+    rows = {name: np.sort(rng.choice(len(fold), min(args.records or len(fold), len(fold)), replace=False))
+            for name, fold in reference.items()}
+    scores = {path: record_scores(path, features[path], heads, args.seed, rows) for path in features}
+    figures: dict = {}
+    print("| head | fold | records | baseline | candidate | difference [95%] | p | flips (worse / better) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for kind in heads:
+        for name in folds:
+            for group, mask in groups(reference[name], rows[name]).items():
+                result = paired(scores[args.baseline][kind][name][mask], scores[args.candidate][kind][name][mask])
+                figures.setdefault(kind, {}).setdefault(name, {})[group] = result
+                low, high = result["interval"]
+                print(f"| {kind} | {name} {group} | {result['n']} | {result['baseline']:.1f} | "
+                      f"{result['candidate']:.1f} | {result['difference']:+.1f} [{low:+.1f}, {high:+.1f}] | "
+                      f"{result['p']:.2g} | {result['flips'][0]} / {result['flips'][1]} |")
+    print(json.dumps({"baseline": str(args.baseline), "candidate": str(args.candidate), "dataset": str(args.dataset),
+                      "seed": args.seed, "figures": figures, "seconds": round(time.perf_counter() - start, 1)}))
+
+
+if __name__ == "__main__":
+    main()
