@@ -41,7 +41,7 @@ def simsnare_output(tmp_path_factory):
         "data.views": str(root / "data" / "views"),
         "data.objects": str(root / "data" / "objects.json"), "data.features_dir": str(root / "features"),
         "data.cache_dir": str(root / "cache"), "encoder.resolution": 32, "contrastive.epochs": 3,
-        "train.epochs": 2})
+        "train.epochs": 2, "data.caption_pools": []})  # a pool's reading is test_models_contrastive.py's
     assert main(["--config", str(config), "--seeds", "0", "--no-progress",
                  "--ship", str(root / "shipped.pt")]) == 0
     return root

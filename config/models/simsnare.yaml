@@ -5,12 +5,16 @@ name: SimSNARE, offline encoders (MiniLM + CNN)
 output: outputs/models/simsnare
 encoder: {kind: minilm-cnn, resolution: 64}
 encoder_seed: 0
-contrastive: {epochs: 5, batch_size: 64, lr: 0.001, weight_decay: 0.0001, max_shift: 3, captions_per_view: 3}
+contrastive: {epochs: 5, batch_size: 64, lr: 0.001, weight_decay: 0.0001, max_shift: 3, captions_per_view: 3,
+              part_loss_weight: 5.0}
 data:
   folds: {train: data/simsnare_full/train.json, val: data/simsnare_full/val.json, test: data/simsnare_full/test.json}
   views: data/simsnare_full/views
   objects: data/simsnare_full/objects.json
-  features_dir: data/features/simsnare-full-minilm-cnn
+  features_dir: data/features/simsnare-full-part-pool
+  # The views of another seed's objects (every category, as CLIP's web data holds every SNARE category):
+  # python -m snare_ros.dataset.simsnare --preset medium --seed 1 --out data/simsnare_pool
+  caption_pools: [{objects: data/simsnare_pool/objects.json, views: data/simsnare_pool/views}]
   cache_dir: data/cache
 # Trained for fewer epochs than the paper's 50 (CPU time), LaGOR's view estimator (trained from scratch) would
 # get a fraction of the paper's updates at the authors' 5e-5: it gets MATCH's rate. It shares no weights with
