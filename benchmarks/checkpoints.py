@@ -26,9 +26,9 @@ import torch
 from scipy import stats
 
 from snare_ros.dataset.simsnare.generate import dataset_version
-from snare_ros.models.checkpoint import read_checkpoint
+from snare_ros.models.checkpoint import load_module_weights, read_checkpoint
 from snare_ros.models.encoders import MiniLMCNNEncoder
-from snare_ros.models.grounding import DEFAULT_CHECKPOINT, load_grounding_model, load_head
+from snare_ros.models.grounding import DEFAULT_CHECKPOINT, build_encoder, load_head
 from snare_ros.models.training.extract import extract_features
 from snare_ros.models.training.features import FeatureFold
 from snare_ros.models.training.loop import evaluate
@@ -37,30 +37,32 @@ from snare_ros.models.training.phenomena import PHENOMENA, phenomena
 FEATURES_ROOT = Path("data/features")
 
 
-def fold_features(checkpoint: Path, dataset: Path, folds: list[str]) -> dict[str, FeatureFold]:
-    """The folds' features under the checkpoint's own encoder (extracted once, then read back)."""
-    encoder = load_grounding_model(checkpoint, "zero-shot").encoder
+def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: list[str], seed: int,
+                      records: int | None) -> tuple[dict[str, FeatureFold], dict[str, dict[str, np.ndarray]]]:
+    """The folds' features under the checkpoint's own encoder (extracted once, then read back), and for each
+    head and fold each sampled record's accuracy over the 8 start views (the same seeded sample for any
+    checkpoint of the dataset)."""
+    meta, tensors = read_checkpoint(checkpoint)
+    encoder = build_encoder(meta.get("encoder", {}), checkpoint)
     if not isinstance(encoder, MiniLMCNNEncoder):
         raise SystemExit(f"{checkpoint}: holds a {encoder.kind!r} encoder; this compares the offline MiniLM + CNN")
+    load_module_weights(checkpoint, encoder, "encoder", tensors)
     digest = hashlib.sha256(checkpoint.read_bytes() + str(dataset.resolve()).encode()).hexdigest()[:12]
     paths = {name: dataset / f"{name}.json" for name in folds}
     data = extract_features(encoder, paths, dataset / "views", FEATURES_ROOT / f"checkpoint-{digest}",
                             Path("data/cache"), progress=False, dataset_version=dataset_version(list(paths.values())))
-    return data.load()
-
-
-def record_scores(checkpoint: Path, folds: dict[str, FeatureFold], heads: list[str], seed: int,
-                  rows: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
-    """head -> fold -> each chosen record's accuracy over the 8 start views."""
-    meta, tensors = read_checkpoint(checkpoint)
-    out: dict[str, dict[str, np.ndarray]] = {}
+    features = data.load()
+    rng = np.random.default_rng(seed)
+    rows = {name: np.sort(rng.choice(len(fold), min(records or len(fold), len(fold)), replace=False))
+            for name, fold in features.items()}
+    scores: dict[str, dict[str, np.ndarray]] = {}
     for kind in heads:
         head = load_head(checkpoint, kind, meta, tensors)
-        for name, fold in folds.items():
+        for name, fold in features.items():
             probabilities = evaluate(head, fold, meta["heads"][kind]["views"], seed).probabilities
             correct = probabilities.argmax(-1) == fold.labels.numpy()
-            out.setdefault(kind, {})[name] = correct[:, rows[name]].mean(axis=0)
-    return out
+            scores.setdefault(kind, {})[name] = correct[:, rows[name]].mean(axis=0)
+    return {name: subset(fold, rows[name]) for name, fold in features.items()}, scores
 
 
 def paired(baseline: np.ndarray, candidate: np.ndarray) -> dict:
@@ -76,11 +78,15 @@ def paired(baseline: np.ndarray, candidate: np.ndarray) -> dict:
             "flips": [int((diff < 0).sum()), int((diff > 0).sum())]}
 
 
-def groups(fold: FeatureFold, rows: np.ndarray) -> dict[str, np.ndarray]:
-    """Record masks (over the chosen rows) of each split and phenomenon, and of each split within negation."""
-    visual = fold.visual.numpy()[rows]
-    shown = [phenomena(fold.records[i].annotation) for i in rows]
-    masks = {"all": np.ones(len(rows), bool), "visual": visual, "blind": ~visual}
+def subset(fold: FeatureFold, rows: np.ndarray) -> dict:
+    """What groups() reads of the sampled records: their visual flags and phenomena."""
+    return {"visual": fold.visual.numpy()[rows], "shown": [phenomena(fold.records[i].annotation) for i in rows]}
+
+
+def groups(records: dict) -> dict[str, np.ndarray]:
+    """Record masks of each split and phenomenon, and of blind records within negation and plain."""
+    visual, shown = records["visual"], records["shown"]
+    masks = {"all": np.ones(len(visual), bool), "visual": visual, "blind": ~visual}
     for name in PHENOMENA:
         masks[name] = np.array([name in s for s in shown])
     masks["negation, blind"] = masks["negation"] & ~visual
@@ -101,19 +107,15 @@ def main() -> None:
     torch.set_num_threads(1)
     start = time.perf_counter()
     folds, heads = args.folds.split(","), args.heads.split(",")
-    features = {path: fold_features(path, args.dataset, folds) for path in (args.baseline, args.candidate)}
-    reference = features[args.baseline]
-    rng = np.random.default_rng(args.seed)
-    rows = {name: np.sort(rng.choice(len(fold), min(args.records or len(fold), len(fold)), replace=False))
-            for name, fold in reference.items()}
-    scores = {path: record_scores(path, features[path], heads, args.seed, rows) for path in features}
+    (records, baseline), (_, candidate) = (checkpoint_scores(path, args.dataset, folds, heads, args.seed, args.records)
+                                           for path in (args.baseline, args.candidate))
     figures: dict = {}
     print("| head | fold | records | baseline | candidate | difference [95%] | p | flips (worse / better) |")
     print("|---|---|---|---|---|---|---|---|")
     for kind in heads:
         for name in folds:
-            for group, mask in groups(reference[name], rows[name]).items():
-                result = paired(scores[args.baseline][kind][name][mask], scores[args.candidate][kind][name][mask])
+            for group, mask in groups(records[name]).items():
+                result = paired(baseline[kind][name][mask], candidate[kind][name][mask])
                 figures.setdefault(kind, {}).setdefault(name, {})[group] = result
                 low, high = result["interval"]
                 print(f"| {kind} | {name} {group} | {result['n']} | {result['baseline']:.1f} | "
