@@ -140,6 +140,12 @@ def paired(a: list[bool], b: list[bool]) -> dict:
             "right_only_first": to_right, "right_only_second": to_wrong, "p_mcnemar": round(float(p), 5)}
 
 
+def is_right(answer, truth: dict[str, np.ndarray], meant: str) -> bool:
+    """Whether the answer chose an object and the ground-truth object nearest its position is the one meant."""
+    chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
+    return answer.chosen_id != 0 and chosen == meant
+
+
 def load_episode(world: SimWorld, record, rng: random.Random, dataset: Path) -> int:
     """Put the record's objects on the table at random orientations, drawn again while two of them would overlap
     (the sim refuses such a scene); how many draws were refused."""
@@ -232,8 +238,7 @@ def main() -> None:
         robot.new_scene()
         for method in methods:
             answer = selectors[method.name].answer(expression, robot)
-            chosen = min(truth, key=lambda n: np.linalg.norm(truth[n] - np.array(answer.chosen_position[:2])))
-            right[method.name].append(answer.chosen_id != 0 and chosen == record.objects[target])
+            right[method.name].append(is_right(answer, truth, record.objects[target]))
             views[method.name].append(len(answer.vantages))
             failed[method.name] += answer.status.value >= 2
             model_s[method.name] += answer.model_time

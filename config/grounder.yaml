@@ -5,6 +5,7 @@
   ros__parameters:
     checkpoint: ""  # Grounding checkpoint; empty: the shipped offline model (models/checkpoints/default.pt). A checkpoint names its encoder
     model: "lagor"  # Grounding head: zero-shot, match or lagor
+    view_fusion: "features"  # How a candidate's views combine: features (pooled before the head scores, the paper's) or scores (the head scores each view, the scores averaged)
     view_timeout: 10.0  # Longest wait for a segmented view, s ([0.1, 300]; run time)
     move_timeout: 60.0  # Longest wait for an arm move, s ([1, 600]; run time)
     seed: 0  # Seed of the random view policy ([0, 2147483647])

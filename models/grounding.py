@@ -17,6 +17,10 @@ from .heads import HEAD_KINDS, LagorHead, build_head, normalise
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "default.pt"
 NO_VIEW_ESTIMATE = -1
+# How decide() combines a candidate's views: "features" pools them before the head scores (the paper's MATCH and
+# LaGOR), "scores" has the head score each view alone and averages the scores (a geometric mean of per-view
+# probabilities), so that the view with clear evidence outweighs one without it.
+FUSIONS = ("features", "scores")
 
 
 @dataclass(frozen=True)
@@ -38,8 +42,10 @@ class Decision:
 class GroundingModel:
     """encode_text / encode_images give 512-d features; decide() picks among M candidates seen N times."""
 
-    def __init__(self, encoder: Encoder, head: nn.Module, meta: dict | None = None):
-        self.encoder, self.head, self.meta = encoder, head.eval(), meta or {}
+    def __init__(self, encoder: Encoder, head: nn.Module, meta: dict | None = None, fusion: str = "features"):
+        if fusion not in FUSIONS:
+            raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
+        self.encoder, self.head, self.meta, self.fusion = encoder, head.eval(), meta or {}, fusion
 
     @property
     def head_kind(self) -> str:
@@ -74,7 +80,11 @@ class GroundingModel:
             raise ValueError(f"decide() needs text [{self.head.dim}] and views [M>=1, N>=1, {self.head.dim}], "
                              f"got {tuple(text.shape)} and {tuple(views.shape)}")
         text, views = normalise(text)[None], normalise(views)[None]
-        probabilities = self.head(text, views).softmax(-1)[0].numpy()
+        if self.fusion == "scores":
+            scores = torch.stack([self.head(text, views[:, :, i:i + 1]) for i in range(views.shape[2])]).mean(0)
+        else:
+            scores = self.head(text, views)
+        probabilities = scores.softmax(-1)[0].numpy()
         if isinstance(self.head, LagorHead):
             estimated = self.head.view_logits(views)[0].argmax(-1).numpy()
         else:
@@ -109,15 +119,18 @@ def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
     return head.eval()
 
 
-def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lagor") -> GroundingModel:
+def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lagor",
+                         fusion: str = "features") -> GroundingModel:
     """The shipped default checkpoint when None; the head is one of HEAD_KINDS that the checkpoint holds (the
-    shipped one: zero-shot, match, lagor)."""
+    shipped one: zero-shot, match, lagor); fusion is one of FUSIONS."""
     path = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
     if head not in HEAD_KINDS:
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {head!r}")
+    if fusion not in FUSIONS:
+        raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
     meta, tensors = read_checkpoint(path)
     model_head = load_head(path, head, meta, tensors)
     encoder = build_encoder(meta.get("encoder", {}), path)
     if isinstance(encoder, nn.Module):
         load_module_weights(path, encoder, "encoder", tensors)
-    return GroundingModel(encoder, model_head, meta)
+    return GroundingModel(encoder, model_head, meta, fusion)

@@ -49,6 +49,8 @@ class GrounderConfig:
     checkpoint: str = described("", "Grounding checkpoint; empty: the shipped offline model "
                                 "(models/checkpoints/default.pt). A checkpoint names its encoder")
     model: str = described("lagor", "Grounding head: zero-shot, match or lagor")
+    view_fusion: str = described("features", "How a candidate's views combine: features (pooled before the head "
+                                 "scores, the paper's) or scores (the head scores each view, the scores averaged)")
     view_timeout: float = described(10.0, "Longest wait for a segmented view, s", 0.1, 300.0, runtime=True)
     move_timeout: float = described(60.0, "Longest wait for an arm move, s", 1.0, 600.0, runtime=True)
     seed: int = described(0, "Seed of the random view policy", 0, 2**31 - 1)
@@ -120,7 +122,7 @@ class GrounderNode(LifecycleNode):
         self.get_logger().info(f"configuring: loading the {config.model} model")
         try:
             with self.transition:
-                self.model = self.load_model(config.checkpoint, config.model)
+                self.model = self.load_model(config.checkpoint, config.model, config.view_fusion)
             if self.stopping.is_set():
                 return TransitionCallbackReturn.FAILURE
             self.open_interfaces(config)
@@ -182,11 +184,11 @@ class GrounderNode(LifecycleNode):
         self.close()
         return TransitionCallbackReturn.SUCCESS
 
-    def load_model(self, checkpoint: str, head: str):
+    def load_model(self, checkpoint: str, head: str, fusion: str):
         from snare_ros.models import load_grounding_model
 
         try:
-            model = load_grounding_model(checkpoint or None, head=head)
+            model = load_grounding_model(checkpoint or None, head=head, fusion=fusion)
         except (OSError, ValueError) as err:
             raise ParameterError(f"cannot load the grounding model: {err}") from err
         model.encode_text(["warm up"])  # encoders load lazily: pay for it now, not in the first answer

@@ -6,6 +6,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import Parameter
 
 from snare_ros.grounder_node import GrounderConfig, GrounderNode
+from snare_ros.node_runner import ParameterError
 from snare_ros.parameters import schema
 from snare_ros.referent import SECOND_VANTAGES, SelectorConfig
 from snare_ros.robots.ros_robot import RosRobot
@@ -44,8 +45,14 @@ def test_timeouts_reach_the_robot_adapter_and_start_up_settings_stay(node):
         assert node.set_parameters([Parameter("view_timeout", value=3.0), Parameter("move_timeout", value=5.0)])[0] \
             .successful
         assert (node.robot.view_timeout, node.robot.move_timeout) == (3.0, 5.0)
-        for name, value in (("seed", 3), ("checkpoint", "/etc/passwd"), ("model", "match"), ("autostart", False)):
+        for name, value in (("seed", 3), ("checkpoint", "/etc/passwd"), ("model", "match"), ("view_fusion", "scores"),
+                            ("autostart", False)):
             assert not node.set_parameters([Parameter(name, value=value)])[0].successful, name
         assert node.config.value.seed == 0
     finally:
         node.robot.destroy()
+
+
+def test_a_view_fusion_it_does_not_know_is_a_one_line_parameter_error(node):
+    with pytest.raises(ParameterError, match="cannot load the grounding model: fusion must be one of"):
+        node.load_model("", "lagor", "vote")

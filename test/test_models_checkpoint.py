@@ -52,6 +52,20 @@ def test_shipped_default_loads_every_head():
     assert model.tokenizer.tokenize("the red mug") == ["the", "red", "mug"]  # MiniLM's word pieces
 
 
+def test_score_fusion_averages_what_the_head_says_of_each_view(checkpoint):
+    features = load_grounding_model(checkpoint, head="match")
+    scores = load_grounding_model(checkpoint, head="match", fusion="scores")
+    rng = np.random.default_rng(1)
+    text, views = rng.normal(size=512), rng.normal(size=(3, 2, 512))
+    logits = [np.log(features.decide(text, views[:, i:i + 1]).probabilities) for i in range(2)]
+    expected = np.exp(np.mean(logits, axis=0))
+    np.testing.assert_allclose(scores.decide(text, views).probabilities, expected / expected.sum(), rtol=1e-4)
+    np.testing.assert_allclose(scores.decide(text, views[:, :1]).probabilities,
+                               features.decide(text, views[:, :1]).probabilities, rtol=1e-6)
+    with pytest.raises(ValueError, match="fusion must be one of"):
+        load_grounding_model(checkpoint, fusion="vote")
+
+
 def assert_same_state(loaded: torch.nn.Module, saved: torch.nn.Module) -> None:
     """Every tensor as saved, to float16's precision (the file stores weights as float16)."""
     loaded_state, saved_state = loaded.state_dict(), saved.state_dict()

@@ -144,6 +144,7 @@ RULES = [
          why="minutes of probes; test_probes.py runs it end to end on a tiny SimSNARE"),
     Rule(r"^(\.venv/bin/python )?benchmarks/episodes\.py ", "smaller",
          {"--episodes": "1", "--dataset": "{tiny}", "--baseline-checkpoint": "models/checkpoints/default.pt"}),
+    Rule(r"^(\.venv/bin/python )?benchmarks/vantages\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
     Rule(r"^(\.venv/bin/python )?benchmarks/checkpoints\.py ", "smaller",
          {"--baseline": "models/checkpoints/default.pt", "--dataset": "{tiny}", "--records": "20"}),
     Rule(r"^\.venv/bin/python -m snare_ros\.parameter_docs$", "run",
