@@ -1,14 +1,17 @@
 """Two grounding checkpoints on the same SimSNARE records, paired: what a retrained model buys, and where.
 
     .venv/bin/python benchmarks/checkpoints.py --baseline OLD.pt [--candidate NEW.pt] [--dataset data/simsnare_full]
-        [--folds val,test] [--heads zero-shot,match,lagor] [--records N] [--seed 0]
+        [--folds val,test] [--heads zero-shot,match,lagor] [--records N] [--seed 0] [--candidate-fusion scores]
+        [--views one|two|all]
 
 Each checkpoint's own encoder makes the features of the dataset's folds (kept under data/features/, keyed by
 checkpoint and dataset); each head named is run the paper's way (all 8 start views, the head's own view count, the same
 random second views for both checkpoints). A model's score on a record is its accuracy over the 8 start views,
 so records, not start views, are the paired units: the difference per fold, split and phenomenon is the mean
 of the per-record differences, with a 95% interval and a paired t-test; "flips" count the records one
-checkpoint gets right more often than the other. Splits: all, visual, blind; phenomena are
+checkpoint gets right more often than the other. --candidate-fusion scores has the candidate's heads score each
+view alone and average the scores (with the baseline the same checkpoint: what score fusion buys); --views
+runs every head on one view set instead of its own. Splits: all, visual, blind; phenomena are
 models/training/phenomena.py's (from the words alone). --candidate defaults to the shipped checkpoint. The
 last line of stdout is the JSON of figures.
 """
@@ -29,19 +32,21 @@ from snare_ros.dataset.simsnare.generate import dataset_version
 from snare_ros.models.checkpoint import load_module_weights, read_checkpoint
 from snare_ros.models.encoders import MiniLMCNNEncoder
 from snare_ros.models.grounding import DEFAULT_CHECKPOINT, build_encoder, load_head
+from snare_ros.models.heads import FUSIONS, fused
 from snare_ros.models.training.extract import extract_features
 from snare_ros.models.training.features import FeatureFold
-from snare_ros.models.training.loop import evaluate
+from snare_ros.models.training.loop import VIEW_SETS, evaluate
 from snare_ros.models.training.phenomena import PHENOMENA, phenomena
 
 FEATURES_ROOT = Path("data/features")
 
 
 def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: list[str], seed: int,
-                      records: int | None) -> tuple[dict[str, FeatureFold], dict[str, dict[str, np.ndarray]]]:
+                      records: int | None, fusion: str = "features", view_set: str | None = None,
+                      ) -> tuple[dict[str, FeatureFold], dict[str, dict[str, np.ndarray]]]:
     """The folds' features under the checkpoint's own encoder (extracted once, then read back), and for each
     head and fold each sampled record's accuracy over the 8 start views (the same seeded sample for any
-    checkpoint of the dataset)."""
+    checkpoint of the dataset), the views combined by fusion (heads.FUSIONS), view_set or each head's own."""
     meta, tensors = read_checkpoint(checkpoint)
     encoder = build_encoder(meta.get("encoder", {}), checkpoint)
     if not isinstance(encoder, MiniLMCNNEncoder):
@@ -57,9 +62,9 @@ def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: 
             for name, fold in features.items()}
     scores: dict[str, dict[str, np.ndarray]] = {}
     for kind in heads:
-        head = load_head(checkpoint, kind, meta, tensors)
+        head = fused(load_head(checkpoint, kind, meta, tensors), fusion)
         for name, fold in features.items():
-            probabilities = evaluate(head, fold, meta["heads"][kind]["views"], seed).probabilities
+            probabilities = evaluate(head, fold, view_set or meta["heads"][kind]["views"], seed).probabilities
             correct = probabilities.argmax(-1) == fold.labels.numpy()
             scores.setdefault(kind, {})[name] = correct[:, rows[name]].mean(axis=0)
     return {name: subset(fold, rows[name]) for name, fold in features.items()}, scores
@@ -103,12 +108,16 @@ def main() -> None:
     parser.add_argument("--heads", default="zero-shot,match,lagor")
     parser.add_argument("--records", type=int, help="at most this many records per fold (a seeded sample)")
     parser.add_argument("--seed", type=int, default=0, help="seeds the random second views and the sample")
+    parser.add_argument("--candidate-fusion", choices=FUSIONS, default="features",
+                        help="how the candidate's heads combine views (the baseline's: features, the paper's)")
+    parser.add_argument("--views", choices=VIEW_SETS, help="the view set for every head (default: each head's own)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     start = time.perf_counter()
     folds, heads = args.folds.split(","), args.heads.split(",")
-    (records, baseline), (_, candidate) = (checkpoint_scores(path, args.dataset, folds, heads, args.seed, args.records)
-                                           for path in (args.baseline, args.candidate))
+    (records, baseline), (_, candidate) = (
+        checkpoint_scores(path, args.dataset, folds, heads, args.seed, args.records, fusion, args.views)
+        for path, fusion in ((args.baseline, "features"), (args.candidate, args.candidate_fusion)))
     figures: dict = {}
     print("| head | fold | records | baseline | candidate | difference [95%] | p | flips (worse / better) |")
     print("|---|---|---|---|---|---|---|---|")
@@ -122,6 +131,7 @@ def main() -> None:
                       f"{result['candidate']:.1f} | {result['difference']:+.1f} [{low:+.1f}, {high:+.1f}] | "
                       f"{result['p']:.2g} | {result['flips'][0]} / {result['flips'][1]} |")
     print(json.dumps({"baseline": str(args.baseline), "candidate": str(args.candidate), "dataset": str(args.dataset),
+                      "candidate_fusion": args.candidate_fusion, "views": args.views,
                       "seed": args.seed, "figures": figures, "seconds": round(time.perf_counter() - start, 1)}))
 
 

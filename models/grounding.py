@@ -13,14 +13,10 @@ from snare_ros.constants import NUM_VIEWS
 
 from .checkpoint import CheckpointError, load_module_weights, read_checkpoint
 from .encoders import ClipEncoder, Encoder, MiniLMCNNEncoder
-from .heads import HEAD_KINDS, LagorHead, build_head, normalise
+from .heads import FUSIONS, HEAD_KINDS, LagorHead, build_head, fused, normalise
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "default.pt"
 NO_VIEW_ESTIMATE = -1
-# How decide() combines a candidate's views: "features" pools them before the head scores (the paper's MATCH and
-# LaGOR), "scores" has the head score each view alone and averages the scores (a geometric mean of per-view
-# probabilities), so that the view with clear evidence outweighs one without it.
-FUSIONS = ("features", "scores")
 
 
 @dataclass(frozen=True)
@@ -43,9 +39,8 @@ class GroundingModel:
     """encode_text / encode_images give 512-d features; decide() picks among M candidates seen N times."""
 
     def __init__(self, encoder: Encoder, head: nn.Module, meta: dict | None = None, fusion: str = "features"):
-        if fusion not in FUSIONS:
-            raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
         self.encoder, self.head, self.meta, self.fusion = encoder, head.eval(), meta or {}, fusion
+        self.scorer = fused(self.head, fusion)  # how decide() combines a candidate's views (heads.FUSIONS)
 
     @property
     def head_kind(self) -> str:
@@ -80,11 +75,7 @@ class GroundingModel:
             raise ValueError(f"decide() needs text [{self.head.dim}] and views [M>=1, N>=1, {self.head.dim}], "
                              f"got {tuple(text.shape)} and {tuple(views.shape)}")
         text, views = normalise(text)[None], normalise(views)[None]
-        if self.fusion == "scores":
-            scores = torch.stack([self.head(text, views[:, :, i:i + 1]) for i in range(views.shape[2])]).mean(0)
-        else:
-            scores = self.head(text, views)
-        probabilities = scores.softmax(-1)[0].numpy()
+        probabilities = self.scorer(text, views).softmax(-1)[0].numpy()
         if isinstance(self.head, LagorHead):
             estimated = self.head.view_logits(views)[0].argmax(-1).numpy()
         else:
@@ -122,7 +113,7 @@ def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
 def load_grounding_model(checkpoint: str | Path | None = None, head: str = "lagor",
                          fusion: str = "features") -> GroundingModel:
     """The shipped default checkpoint when None; the head is one of HEAD_KINDS that the checkpoint holds (the
-    shipped one: zero-shot, match, lagor); fusion is one of FUSIONS."""
+    shipped one: zero-shot, match, lagor); fusion is one of heads.FUSIONS."""
     path = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
     if head not in HEAD_KINDS:
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {head!r}")

@@ -16,6 +16,7 @@ from snare_ros.constants import NUM_VIEWS
 
 FEATURE_DIM = 512
 POOLS = ("max", "mean")
+FUSIONS = ("features", "scores")
 HEAD_KINDS = ("zero-shot", "match", "lagor", "lagor-view")
 ZERO_SHOT_LOGIT_SCALE = 1 / 0.07  # CLIP's initial temperature 0.07, as the authors' zero-shot baseline uses it
 
@@ -109,6 +110,27 @@ class ViewFedLagorHead(LagorHead):
         texts = text[:, None, None, :].expand(*views.shape[:-1], text.shape[-1])
         per_view = self.scorer(torch.cat([views, belief, texts], dim=-1))  # [B, M, N, 1]
         return pool_views(per_view, self.pool)[..., 0]
+
+
+class ScoreFusion(nn.Module):
+    """Beyond the paper: a head that scores each view alone and averages the scores (a geometric mean of the
+    per-view probabilities) instead of pooling the views' features first, so that a view with clear evidence
+    can outweigh one without it."""
+
+    def __init__(self, head: nn.Module):
+        super().__init__()
+        self.head = head
+
+    def forward(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        return torch.stack([self.head(text, views[:, :, i:i + 1]) for i in range(views.shape[2])]).mean(0)
+
+
+def fused(head: nn.Module, fusion: str) -> nn.Module:
+    """The head as it combines views under fusion (one of FUSIONS): "features" pools them before it scores (the
+    paper's MATCH and LaGOR), "scores" is ScoreFusion."""
+    if fusion not in FUSIONS:
+        raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
+    return ScoreFusion(head) if fusion == "scores" else head
 
 
 HEADS: dict[str, type[ZeroShotHead] | type[MatchHead]] = {

@@ -5,7 +5,16 @@ import pytest
 import torch
 from fixtures.synthetic import synthetic_snare
 
-from snare_ros.models.heads import LagorHead, MatchHead, ViewFedLagorHead, ZeroShotHead, build_head, normalise
+from snare_ros.models.heads import (
+    LagorHead,
+    MatchHead,
+    ScoreFusion,
+    ViewFedLagorHead,
+    ZeroShotHead,
+    build_head,
+    fused,
+    normalise,
+)
 from snare_ros.models.training.loop import RunSpec, TrainConfig, evaluate, train_head
 from snare_ros.models.training.phenomena import PHENOMENA
 from snare_ros.models.training.report import summarise, welch_tests
@@ -29,6 +38,19 @@ def test_heads_score_any_number_of_candidates_and_views():
     assert LagorHead().view_logits(torch.randn(2, 3, 2, 512)).shape == (2, 3, 2, 8)
     with pytest.raises(ValueError, match="pool"):
         build_head("match", "median")
+
+
+def test_score_fusion_averages_each_views_own_scores():
+    torch.manual_seed(0)
+    head = MatchHead().eval()
+    text, views = normalise(torch.randn(2, 512)), normalise(torch.randn(2, 3, 4, 512))
+    per_view = [head(text, views[:, :, i:i + 1]) for i in range(4)]
+    with torch.no_grad():
+        torch.testing.assert_close(ScoreFusion(head)(text, views), sum(per_view) / 4)
+        torch.testing.assert_close(fused(head, "scores")(text, views[:, :, :1]), head(text, views[:, :, :1]))
+    assert fused(head, "features") is head
+    with pytest.raises(ValueError, match="fusion must be one of"):
+        fused(head, "vote")
 
 
 def test_zero_shot_prefers_the_candidate_matching_the_text():
