@@ -7,11 +7,12 @@ the same seeded episodes, and why (is the second view's information new, or is i
 Episodes are benchmarks/episodes.py's (a record's two objects at random orientations, the segmenter's crops,
 each vantage rendered and segmented once per episode), drawn from --split's records: choose on val, confirm on
 test. For each vantage V of the grounder's second_vantages: the head answering from the initial view and V's
-(two views, the fixed policy), the same two views fused by score (models.grounding.FUSIONS: the head scores
+(two views, the fixed policy), the same two views fused by score (models.heads.ScoreFusion: the head scores
 each view alone and the scores are averaged), V's view alone, the share of episodes where either single view
-was right (the most a fusion of the two could reach) and where both single views agreed. Pairs: two views from
-V (each fusion) against the initial view alone, and score fusion against feature fusion (difference, 95%
-interval, flips, exact McNemar p). The last line of stdout is the JSON of figures.
+was right (the most a fusion of the two could reach) and where both single views agreed; each also on the
+visual and the blind records. Pairs: two views from V (each fusion) against the initial view alone, and score
+fusion against feature fusion (difference, 95% interval, flips, exact McNemar p). The last line of stdout is
+the JSON of figures.
 """
 
 from __future__ import annotations
@@ -46,11 +47,19 @@ def selectors(model: GroundingModel, head_seed: int) -> dict[str, ReferentSelect
     return {name: ReferentSelector(m, config, seed=head_seed) for name, (m, config) in chosen.items()}
 
 
-def summary(right: dict[str, list[bool]]) -> dict:
-    """Per vantage: two-view and alone accuracy, the either-view ceiling, agreement, and two views vs one."""
+def split_accuracy(hits: list[bool], visual: list[bool]) -> dict[str, float]:
+    """Accuracy on the visual and the blind records' episodes (SimSNARE's split by what an expression is about)."""
+    return {name: float(np.mean([h for h, v in zip(hits, visual, strict=True) if v == want]))
+            for name, want in (("visual", True), ("blind", False)) if want in visual}
+
+
+def summary(right: dict[str, list[bool]], visual: list[bool]) -> dict:
+    """Per vantage: two-view and alone accuracy, the either-view ceiling, agreement, and two views vs one; each
+    also on visual and blind records."""
     n = len(right["one view"])
     one = right["one view"]
-    figures = {"one view": {"accuracy": sum(one) / n, "ci95": list(wilson(sum(one), n))}}
+    figures = {"one view": {"accuracy": sum(one) / n, "ci95": list(wilson(sum(one), n)),
+                            "by_split": split_accuracy(one, visual)}}
     for vantage in SECOND_VANTAGES:
         two, alone, fused = right[vantage], right[f"{vantage} alone"], right[f"{vantage}, scores fused"]
         either = [a or b for a, b in zip(one, alone, strict=True)]
@@ -58,6 +67,8 @@ def summary(right: dict[str, list[bool]]) -> dict:
             "two_views": sum(two) / n, "two_views_ci95": list(wilson(sum(two), n)),
             "scores_fused": sum(fused) / n, "alone": sum(alone) / n, "either_view_right": sum(either) / n,
             "single_views_agree": float(np.mean([a == b for a, b in zip(one, alone, strict=True)])),
+            "by_split": {name: split_accuracy(hits, visual) for name, hits in
+                         (("two_views", two), ("scores_fused", fused), ("alone", alone), ("either", either))},
             "two_views_vs_one": paired(two, one), "scores_fused_vs_one": paired(fused, one),
             "scores_fused_vs_features": paired(fused, two)}
     return figures
@@ -79,19 +90,21 @@ def main() -> None:
     world = SimWorld()
     robot = SharedViewsRobot(world)
     right: dict[str, list[bool]] = {name: [] for name in chosen}
+    visual: list[bool] = []
     start = time.monotonic()
     for record in tqdm(drafts, desc="episodes", unit="episode"):
         load_episode(world, record, rng, args.dataset)
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         robot.objects = len(record.objects)
         robot.new_scene()
+        visual.append(bool(record.visual))
         for name, selector in chosen.items():
             right[name].append(is_right(selector.answer(record.annotation, robot), truth, record.objects[record.ans]))
     robot.new_scene()
     world.close()
     figures = {"episodes": len(drafts), "split": args.split, "dataset": str(args.dataset), "head": args.head,
                "checkpoint": args.checkpoint, "seed": args.seed, "wall_s": round(time.monotonic() - start),
-               "vantages": summary(right)}
+               "vantages": summary(right, visual)}
     for vantage in SECOND_VANTAGES:
         v = figures["vantages"][vantage]
         pair, fused = v["two_views_vs_one"], v["scores_fused_vs_one"]
@@ -99,7 +112,9 @@ def main() -> None:
               f"p={pair['p_mcnemar']})  scores fused {v['scores_fused']:.3f} (vs one {fused['difference']:+.3f} "
               f"{fused['ci95']}, p={fused['p_mcnemar']})  alone {v['alone']:.3f}  either "
               f"{v['either_view_right']:.3f}  agree {v['single_views_agree']:.3f}", flush=True)
-    print(f"one view {figures['vantages']['one view']['accuracy']:.3f}", flush=True)
+    one = figures["vantages"]["one view"]
+    print(f"one view {one['accuracy']:.3f} (visual {one['by_split'].get('visual', float('nan')):.3f}, blind "
+          f"{one['by_split'].get('blind', float('nan')):.3f})", flush=True)
     print(json.dumps(figures))
 
 

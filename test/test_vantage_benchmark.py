@@ -19,9 +19,11 @@ def test_the_ceiling_counts_episodes_either_single_view_got_right():
         right[vantage] = [True, False, True, False]
         right[f"{vantage} alone"] = [False, True, True, False]
         right[f"{vantage}, scores fused"] = [True, True, True, False]
-    figures = vantages.summary(right)
+    figures = vantages.summary(right, visual=[True, False, True, False])
     first = figures[SECOND_VANTAGES[0]]
     assert figures["one view"]["accuracy"] == 0.5
+    assert figures["one view"]["by_split"] == {"visual": 0.5, "blind": 0.5}
+    assert first["by_split"]["either"] == {"visual": 1.0, "blind": 0.5}
     assert first["either_view_right"] == 0.75 and first["alone"] == 0.5
     assert first["single_views_agree"] == 0.5
     assert first["two_views_vs_one"]["right_only_first"] == 1 and first["two_views_vs_one"]["right_only_second"] == 1
