@@ -7,8 +7,15 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (
+    ConditionReachedException,
+    ExternalShutdownException,
+    MultiThreadedExecutor,
+    ShutdownException,
+    TimeoutException,
+)
 from rclpy.node import Node
+from rclpy.task import Task
 
 
 class ParameterError(ValueError):
@@ -18,10 +25,33 @@ class ParameterError(ValueError):
 SHUTDOWN_WAIT_S = 10.0  # the longest a callback still running at shutdown is waited for
 
 
-class ClosingExecutor(MultiThreadedExecutor):
-    """A MultiThreadedExecutor whose shutdown also ends its thread pool, as rclpy does since ros2/rclpy#1309
-    (not in the Jazzy wheels on PyPI): an idle pool thread left behind kept the segmenter from exiting after
-    SIGINT (seen on Python 3.12: the interpreter waited on it forever at exit)."""
+class NodeExecutor(MultiThreadedExecutor):
+    """The MultiThreadedExecutor every executable spins, with two fixes the Jazzy wheels on PyPI lack.
+
+    A ready callback is queued on the pool once (as rclpy does since ros2/rclpy#1547): rclpy offers a queued
+    task again at every wait until a pool thread starts it, so the spinning thread looped without waiting,
+    holding the GIL, and queued the same task again and again (a probe: 1,159 submissions for some 350
+    callbacks), the real callbacks waiting behind the copies. Shutdown also ends the pool, as rclpy does
+    since ros2/rclpy#1309: an idle pool thread left behind kept the segmenter from exiting after SIGINT
+    (seen on Python 3.12: the interpreter waited on it forever at exit)."""
+
+    def _spin_once_impl(self, timeout_sec: float | None = None,
+                        wait_condition: Callable[[], bool] = lambda: False) -> None:
+        try:
+            task, _, _ = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+        except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+            return
+        task._executing = True  # what rclpy's wait skips: hidden from the next wait until a pool thread starts it
+        self._executor.submit(self._start, task)
+        self._futures.append(task)
+        for done in [t for t in self._futures if t.done()]:
+            self._futures.remove(done)
+            done.result()  # a callback's exception ends the spin, as in rclpy
+
+    @staticmethod
+    def _start(task: Task) -> None:
+        task._executing = False
+        task()
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
         finished = super().shutdown(timeout_sec)
@@ -33,7 +63,7 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
     """Build nodes and spin them until SIGINT/SIGTERM; a ParameterError exits 2 with its message."""
     rclpy.init(args=argv if argv is not None else sys.argv)
     nodes: Sequence[Node] = ()
-    executor = ClosingExecutor(num_threads=threads)
+    executor = NodeExecutor(num_threads=threads)
     try:
         nodes = make_nodes()
         for node in nodes:

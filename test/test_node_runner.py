@@ -39,7 +39,7 @@ def test_the_executor_shutdown_ends_its_thread_pool():
     import rclpy
     from rclpy.context import Context
 
-    from snare_ros.node_runner import ClosingExecutor
+    from snare_ros.node_runner import NodeExecutor
 
     def pool_threads() -> set[threading.Thread]:
         return {t for t in threading.enumerate() if t.name.startswith("ThreadPoolExecutor")}
@@ -50,13 +50,44 @@ def test_the_executor_shutdown_ends_its_thread_pool():
     try:
         node = rclpy.create_node("pool_test", context=context)
         node.create_timer(0.01, lambda: None)
-        executor = ClosingExecutor(num_threads=2, context=context)
+        executor = NodeExecutor(num_threads=2, context=context)
         executor.add_node(node)
         for _ in range(10):
             executor.spin_once(timeout_sec=0.1)
         assert pool_threads() - before, "the timer's callbacks ran on no pool thread"
         assert executor.shutdown(timeout_sec=5.0)
         assert not pool_threads() - before
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_the_executor_queues_each_ready_callback_once():
+    """rclpy's MultiThreadedExecutor offers a queued callback again at every wait until a pool thread starts it:
+    the spinning thread queued copies while it held the GIL, and frames waited behind them (ros2/rclpy#1547)."""
+    import rclpy
+    from rclpy.context import Context
+
+    from snare_ros.node_runner import NodeExecutor
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("queue_test", context=context)
+        ran = []
+        node.create_timer(0.005, lambda: ran.append(time.sleep(0.002)))
+        executor = NodeExecutor(num_threads=2, context=context)
+        submitted = []
+        submit = executor._executor.submit
+        executor._executor.submit = lambda *args: submitted.append(args) or submit(*args)
+        executor.add_node(node)
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        assert executor.shutdown(timeout_sec=5.0)
+        assert len(ran) > 50, "the timer hardly ran"
+        # the last one queued may meet the shutdown instead of its callback
+        assert len(submitted) <= len(ran) + 1, f"{len(submitted)} submissions for {len(ran)} callbacks"
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
