@@ -33,7 +33,8 @@ class NodeExecutor(MultiThreadedExecutor):
     holding the GIL, and queued the same task again and again (a probe: 1,159 submissions for some 350
     callbacks), the real callbacks waiting behind the copies. Shutdown also ends the pool, as rclpy does
     since ros2/rclpy#1309: an idle pool thread left behind kept the segmenter from exiting after SIGINT
-    (seen on Python 3.12: the interpreter waited on it forever at exit)."""
+    (seen on Python 3.12: the interpreter waited on it forever at exit). Both reach into rclpy 7.1's task and
+    pool internals, which constraints.txt pins."""
 
     def _spin_once_impl(self, timeout_sec: float | None = None,
                         wait_condition: Callable[[], bool] = lambda: False) -> None:
