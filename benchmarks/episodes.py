@@ -107,7 +107,7 @@ class SharedViewsRobot(SimRobot):
             self.at = vantage
         return self.reachable[vantage]
 
-    def look(self) -> list[SeenObject]:
+    def look(self, leave_for: str | None = None) -> list[SeenObject]:
         if self.at not in self.seen:
             if self.at != self.physical:
                 super().move(self.at)

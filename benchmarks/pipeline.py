@@ -8,7 +8,12 @@ as pybullet steps) and through the sim, segmenter and grounder processes, one re
 result, at each real-time factor. Both paths show each answer with a pre-grasp, as the arm node does.
 Per request: ratio = ROS wall / (the ROS request's arm motion in simulated seconds / real-time factor
 + the same request's in-process compute: rendering, segmentation, encoding, head). The floor is the
-motion term. The last line of stdout is one JSON object of the figures.
+motion term (ratio_to_motion: ROS wall / floor). The in-process path does one thing at a time; through ROS
+the arm sets off for the second vantage as the first frame is captured, so the ratio can fall below 1.
+Stages split each request's wall time: motion is the wait for the arm's moves (a move that ran while a
+look was rendered and segmented counts from the look's end), so effective_rtf (simulated seconds of
+motion per second waited) exceeds the asked factor where moves overlap looks. The last line of stdout is
+one JSON object of the figures.
 """
 
 from __future__ import annotations
@@ -124,6 +129,7 @@ def summary(ros: list[dict], local: list[dict], rtf: float) -> dict:
     ratios = [r["wall"] / i for r, i in zip(ros, ideal, strict=True)]
     mean = lambda rows, key: float(np.mean([r[key] for r in rows]))  # noqa: E731
     return {"real_time_factor": rtf, "ratio_mean": float(np.mean(ratios)), "ratio_max": float(np.max(ratios)),
+            "ratio_to_motion": float(np.mean([r["wall"] / f for r, f in zip(ros, floors, strict=True)])),
             "ratio_of_means": float(np.mean([r["wall"] for r in ros]) / np.mean(ideal)),
             "ros_wall_s": mean(ros, "wall"), "floor_motion_s": float(np.mean(floors)),
             "motion_at_rtf_plus_compute_s": float(np.mean(ideal)),

@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 
@@ -65,11 +66,14 @@ class RenderProcess:
         self.conn: Connection | None = None
         self.sent_version = -1  # the scene version the child holds
 
-    def capture(self, world: SimWorld, spec: CameraSpec) -> Frame:
-        """A frame of the world as it is now, from its wrist camera."""
+    def capture(self, world: SimWorld, spec: CameraSpec, exposed: Callable[[Pose], None] | None = None) -> Frame:
+        """A frame of the world as it is now, from its wrist camera; exposed(the camera's pose) is called once
+        the state is taken, before the render: from then on the world may change without changing the frame."""
         with self.lock:
             with world.lock:
                 state, scene = snapshot(world), world.scene
+            if exposed is not None:
+                exposed(state.camera_pose)
             return self.ask(scene, state.scene_version, state, spec)
 
     def prepare(self, world: SimWorld) -> None:

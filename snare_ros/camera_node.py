@@ -128,16 +128,20 @@ class CameraNode(Node):
         self.renderer.close()
 
     def publish_frame(self) -> None:
+        """The pose goes out as the world is captured, the images once rendered: whoever waits to move the
+        camera until a frame is taken (the grounder's next vantage) can go during the render."""
         # Stamped with the moment the world is captured, as a camera stamps the exposure, not the readout.
         self.captured_at = time.time()
         header = Header(frame_id=OPTICAL_FRAME, stamp=self.get_clock().now().to_msg())
-        frame = self.renderer.capture(self.world, self.spec)
-        pose = PoseStamped(header=Header(stamp=header.stamp, frame_id=WORLD_FRAME),
-                           pose=pose_to_msg(frame.camera_pose))
+
+        def exposed(camera_pose) -> None:
+            self.pose_pub.publish(PoseStamped(header=Header(stamp=header.stamp, frame_id=WORLD_FRAME),
+                                              pose=pose_to_msg(camera_pose)))
+
+        frame = self.renderer.capture(self.world, self.spec, exposed)
         self.color_pub.publish(numpy_to_image(frame.rgb, "rgb8", header))
         self.depth_pub.publish(numpy_to_image(frame.depth, "32FC1", header))
         self.info_pub.publish(camera_info(self.spec, header))
-        self.pose_pub.publish(pose)
         if self.seg_pub is not None:
             self.seg_pub.publish(numpy_to_image(frame.segmentation, "32SC1", header))
 

@@ -35,6 +35,10 @@ class VantageChoice:
 
 
 class ViewPolicy(Protocol):
+    # False where choose() ignores the decision: its choice can be made before the first look's decision, and
+    # the camera set off while that look is segmented.
+    reads_decision: bool
+
     def choose(self, situation: Situation) -> VantageChoice:
         """The next vantage to look from, or a choice with no name to answer now."""
 
@@ -44,6 +48,7 @@ class FixedPolicy:
     """Always the same second vantage (the paper's robot experiment)."""
 
     vantage: str
+    reads_decision = False
 
     def choose(self, situation: Situation) -> VantageChoice:
         return VantageChoice(None if self.vantage in situation.visited else self.vantage, "fixed second vantage")
@@ -54,6 +59,7 @@ class RandomPolicy:
     """Any option not yet visited."""
 
     rng: random.Random
+    reads_decision = False
 
     def choose(self, situation: Situation) -> VantageChoice:
         unvisited = sorted(set(situation.options) - set(situation.visited))
@@ -73,6 +79,7 @@ class NextBestView:
 
     stop_confidence: float
     view_gain: Callable[[int], float]
+    reads_decision = True
 
     def choose(self, situation: Situation) -> VantageChoice:
         unvisited = {n: a for n, a in situation.options.items() if n not in situation.visited}

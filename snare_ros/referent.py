@@ -20,7 +20,7 @@ import numpy as np
 
 from snare_ros.metric_size import SizeClaim, size_claims, size_probabilities
 from snare_ros.parameters import described
-from snare_ros.policies import POLICIES, FixedPolicy, NextBestView, RandomPolicy, Situation, ViewPolicy
+from snare_ros.policies import POLICIES, FixedPolicy, NextBestView, RandomPolicy, Situation, VantageChoice, ViewPolicy
 from snare_ros.robots import Robot, SeenObject
 from snare_ros.timing import Timings
 
@@ -255,7 +255,8 @@ class ReferentSelector:
         refusal = self._move(run, initial)
         if refusal:
             run.notes.append(f"could not go to {initial} ({refusal}): first look from where the camera is")
-        self._look(run, initial)
+        planned = self._choice_before_deciding(run, initial)
+        self._look(run, initial, planned.name if planned is not None and self._known(run, planned.name) else None)
         features = run.seen.features
         if not features:
             raise RequestError(Status.NO_OBJECTS, "no object is visible on the table")
@@ -265,7 +266,7 @@ class ReferentSelector:
                                f"only object {answer.candidate_ids[0]} is visible: nothing to choose between")
         run.progress(DECIDING, answer.vantages)
         text = self._timed(answer, "encoding", lambda: self.model.encode_text([answer.expression])[0])
-        decision = self._look_again(run, text, self._decide(run, text))
+        decision = self._look_again(run, text, self._decide(run, text), planned)
         self._choose(answer, run.seen, decision.probabilities, decision.estimated_views)
         if answer.status == Status.OK and decision.confidence < self.config.confidence_threshold:
             answer.status = Status.UNSURE
@@ -276,16 +277,29 @@ class ReferentSelector:
             run.notes.append(f"{', '.join(c.word for c in run.size_claims)}: measured sizes taken into account")
         answer.message = "; ".join([f"object {answer.chosen_id} with p={decision.confidence:.2f}"] + run.notes)
 
-    def _look_again(self, run: Run, text: np.ndarray, decision: Decision) -> Decision:
-        """More views from the policy's vantages until num_views, the policy stops or two are refused (the fixed
-        policy: one); the last decision."""
+    def _choice_before_deciding(self, run: Run, first: str) -> VantageChoice | None:
+        """The second vantage, chosen before the first look where the policy does not read its decision: the
+        camera can then set off while that look is segmented."""
+        if self.config.num_views < 2 or self.policy.reads_decision:
+            return None
+        return self.policy.choose(self._situation(run, [first], [], None))
+
+    def _situation(self, run: Run, seen: list[str], refused: list[str], decision: Decision | None) -> Situation:
+        """What the policy knows, the camera at seen[-1] (no estimates nor confidence before a decision)."""
         options = {name: run.table.get(name, 0.0) for name in self.config.second_vantages}
+        estimated, confidence = ((decision.estimated_views, decision.confidence) if decision is not None
+                                 else (np.full((0, 0), -1), float("nan")))
+        return Situation(options, (*seen, *refused), run.table.get(seen[-1], 0.0), estimated, confidence)
+
+    def _look_again(self, run: Run, text: np.ndarray, decision: Decision, planned: VantageChoice | None) -> Decision:
+        """More views from the policy's vantages until num_views, the policy stops or two are refused (the fixed
+        policy: one); the last decision. planned: the policy's first choice, made before the first look."""
         refused: list[str] = []
         answer = run.answer
         while len(answer.vantages) < self.config.num_views:
-            choice = self.policy.choose(Situation(options, (*answer.vantages, *refused),
-                                                  run.table.get(answer.vantages[-1], 0.0), decision.estimated_views,
-                                                  decision.confidence))
+            choice = planned if planned is not None else self.policy.choose(
+                self._situation(run, answer.vantages, refused, decision))
+            planned = None
             if choice.name is None:
                 run.notes.append(choice.reason)
                 break
@@ -312,9 +326,14 @@ class ReferentSelector:
         combined = decision.probabilities * measured  # two independent experts: the views and the depth
         return dataclasses.replace(decision, probabilities=combined / combined.sum())
 
+    @staticmethod
+    def _known(run: Run, vantage: str) -> bool:
+        """Whether the arm has the vantage (every name is, before the arm has said which it has)."""
+        return not run.table or vantage in run.table
+
     def _move(self, run: Run, vantage: str) -> str | None:
         """Why the camera could not go to vantage (None when it got there)."""
-        if run.table and vantage not in run.table:
+        if not self._known(run, vantage):
             return f"the arm has no vantage point of that name; it has {', '.join(run.table)}"
         run.progress(MOVING, run.answer.vantages)
         tick = time.monotonic()
@@ -323,12 +342,12 @@ class ReferentSelector:
         finally:
             run.answer.motion_time += time.monotonic() - tick
 
-    def _look(self, run: Run, vantage: str) -> None:
+    def _look(self, run: Run, vantage: str, leave_for: str | None = None) -> None:
         """Add a view's crops of the candidates (every object, on the first look) to what the run has seen."""
         answer, seen = run.answer, run.seen
         run.progress(LOOKING, answer.vantages)
         tick = time.monotonic()
-        view = run.robot.look()
+        view = run.robot.look(leave_for)
         answer.perception_time += time.monotonic() - tick
         present = [o for o in view if not answer.vantages or o.id in seen.features]
         if present:

@@ -6,12 +6,17 @@ import time
 
 import numpy as np
 import pytest
+from action_msgs.msg import GoalStatusArray
+from rclpy.qos import qos_profile_action_status_default
 from snare_msgs.action import Ground
 from snare_msgs.msg import GroundingResult as Result
+from snare_msgs.msg import SegmentedView
 from std_msgs.msg import String
 
+from snare_ros import qos
 from snare_ros.launcher import config_dir
 from snare_ros.probe import PipelineClient, nearest_object
+from snare_ros.ros_io import stamp_seconds
 from snare_ros.sim.scene import Scene, SceneObject
 
 pytestmark = pytest.mark.integration
@@ -86,6 +91,21 @@ def test_an_obvious_expression_selects_the_right_object_and_the_gripper_ends_abo
                         "the gripper above the blue can")
     assert pipeline.hand[-1].pose.position.z > target[2] + 0.1
     assert pipeline.debug and pipeline.debug[-1].encoding == "rgb8"
+
+
+def test_the_arm_sets_off_for_the_second_vantage_while_the_first_view_is_segmented(pipeline, two_blocks):
+    statuses = pipeline.subscribe(GoalStatusArray, "arm/move_to_vantage/_action/status",
+                                  qos_profile_action_status_default)
+    views = pipeline.subscribe(SegmentedView, "snare/objects", qos.SENSOR)
+    spin_for(pipeline, 1.0)
+    asked = time.time()
+    (result,) = ask(pipeline, "the red box")
+    assert list(result.vantage_points) == ["initial", "left_high"], result.message
+    accepted = sorted({stamp_seconds(s.goal_info.stamp) for m in statuses for s in m.status_list} - {0.0})
+    first, second = [t for t in accepted if t > asked][:2]  # the goals' acceptance by the arm
+    first_view = next(v for v in views if stamp_seconds(v.header.stamp) > first)
+    # the first look's frame was captured before the arm left, and segmented after
+    assert stamp_seconds(first_view.header.stamp) < second < stamp_seconds(first_view.segmented)
 
 
 @pytest.mark.parametrize("text,status", [

@@ -59,7 +59,7 @@ class SizedRobot(FakeRobot):
 
     measured: bool = True
 
-    def look(self) -> list[SeenObject]:
+    def look(self, leave_for: str | None = None) -> list[SeenObject]:
         return [SeenObject(o.id, o.crop, o.position, o.box, (0.1, 0.1, 0.1 * o.id) if self.measured else None)
                 for o in super().look()]
 

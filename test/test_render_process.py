@@ -45,6 +45,21 @@ def test_a_snapshot_holds_every_joint_the_panda_can_move(world):
     assert set(snapshot(world).joints) == movable
 
 
+def test_the_world_may_move_once_a_frame_is_exposed(world, renderer):
+    world.load_scene(Scene((BOX, CAN)))
+    before = world.capture(SPEC)
+    exposed = []
+
+    def move_during_the_render(pose) -> None:
+        exposed.append(pose)
+        world.move_camera(world.vantage_pose("far_left"))
+
+    frame = renderer.capture(world, SPEC, move_during_the_render)
+    assert exposed[0].distance_to(frame.camera_pose) == pytest.approx((0.0, 0.0), abs=1e-9)
+    assert world.camera_pose().distance_to(frame.camera_pose)[0] > 0.1
+    np.testing.assert_array_equal(frame.rgb, before.rgb)
+
+
 def test_frames_match_across_scenes_and_arm_moves(world, renderer):
     assert_same_frame(world, renderer)  # a clear table
     world.load_scene(Scene((BOX, CAN)))

@@ -63,6 +63,7 @@ class FakeRobot:
     silent: bool = False
     at: str = "home"
     moves: list[str] = field(default_factory=list)
+    departures: list[str | None] = field(default_factory=list)  # each look's leave_for
 
     def vantages(self) -> dict[str, float]:
         return self.table
@@ -74,7 +75,8 @@ class FakeRobot:
         self.at = vantage
         return True
 
-    def look(self) -> list[SeenObject]:
+    def look(self, leave_for: str | None = None) -> list[SeenObject]:
+        self.departures.append(leave_for)
         if self.silent:
             raise RequestError(Status.CAMERA_TIMEOUT, "no segmented view arrived within 1 s")
         crop = np.full((4, 4, 3), np.nan) if self.at == "broken" else None
@@ -107,6 +109,19 @@ def test_a_low_probability_is_unsure():
 def test_one_view_asks_no_policy():
     answer, robot = ask(num_views=1)
     assert answer.vantages == ["initial"] and robot.moves == ["initial"] and answer.status == Status.OK
+
+
+@pytest.mark.parametrize("policy", ["fixed", "random"])
+def test_a_policy_blind_to_the_decision_lets_the_camera_leave_while_the_first_look_is_segmented(policy):
+    answer, robot = ask(policy=policy, second_vantages=("left", "right", "far_left"))
+    assert answer.status == Status.OK and robot.departures == [answer.vantages[1], None]
+    assert robot.moves == answer.vantages
+
+
+def test_the_camera_stays_for_the_first_decision_where_the_policy_reads_it_or_no_known_vantage_follows():
+    assert ask(policy="next-best-view", stop_confidence=1.0)[1].departures == [None, None]
+    assert ask(num_views=1)[1].departures == [None]
+    assert ask(fixed_vantage="behind_the_moon")[1].departures == [None]  # the arm's table lacks it
 
 
 def test_nothing_to_ground_answers_without_the_robot():

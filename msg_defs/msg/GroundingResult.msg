@@ -56,7 +56,8 @@ int8[] estimated_views
 uint32 num_views
 string[] vantage_points
 
-# Wall-clock seconds spent: waiting for perception, moving the arm, running the model, in total.
+# Wall-clock seconds spent: waiting for perception, waiting for the arm's moves (a move that set off while
+# a view was rendered and segmented counts from the end of that look), running the model, in total.
 float32 perception_time
 float32 motion_time
 float32 model_time

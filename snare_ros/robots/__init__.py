@@ -29,5 +29,9 @@ class Robot(Protocol):
     def move(self, vantage: str) -> bool:
         """Bring the camera to vantage; False when the arm cannot."""
 
-    def look(self) -> list[SeenObject]:
-        """The objects of the first segmented view taken after the call; RequestError on a silent camera."""
+    def look(self, leave_for: str | None = None) -> list[SeenObject]:
+        """The objects of the first segmented view taken after the call; RequestError on a silent camera.
+
+        leave_for: the vantage the next move() goes to, which the camera may set off for once this view's frame
+        is captured, while the frame is rendered and segmented (a robot that does one thing at a time moves at
+        move())."""

@@ -57,7 +57,8 @@ class SimRobot:
         self.times.moves += moved > 0.01
         return True
 
-    def look(self) -> list[SeenObject]:
+    def look(self, leave_for: str | None = None) -> list[SeenObject]:
+        """One thing at a time in one process: the move to leave_for waits for move()."""
         tick = time.monotonic()
         frame = self.world.capture()
         self.times.rendering += time.monotonic() - tick
