@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from geometry_msgs.msg import PoseStamped
+from rclpy.action.client import ClientGoalHandle
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
@@ -39,10 +40,10 @@ RESEND_S = 5.0
 
 @dataclass(frozen=True)
 class Departure:
-    """A vantage goal the arm took while the look before it was segmented, and when it was sent and taken."""
+    """A vantage goal the arm has taken (during a look, or at move()), and when it was sent and taken."""
 
     vantage: str
-    handle: object  # the goal's ClientGoalHandle
+    handle: ClientGoalHandle
     sent: float
     accepted: float
 
