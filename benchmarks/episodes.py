@@ -39,7 +39,7 @@ from snare_ros.models import load_grounding_model
 from snare_ros.referent import ReferentSelector, SelectorConfig
 from snare_ros.robots import SeenObject
 from snare_ros.robots.sim_robot import SimRobot
-from snare_ros.sim.scene import Scene, SceneError, SceneObject
+from snare_ros.sim.tabletop import load_tabletop
 from snare_ros.sim.world import SimWorld
 
 
@@ -146,24 +146,6 @@ def is_right(answer, truth: dict[str, np.ndarray], meant: str) -> bool:
     return answer.chosen_id != 0 and chosen == meant
 
 
-def load_episode(world: SimWorld, record, rng: random.Random, dataset: Path) -> int:
-    """Put the record's objects on the table at random orientations, drawn again while two of them would overlap
-    (the sim refuses such a scene); how many draws were refused."""
-    for refused in range(20):
-        try:
-            world.load_scene(episode_scene(record, rng, dataset))
-            return refused
-        except SceneError:
-            continue
-    raise SceneError(f"no placement of {record.objects} without an overlap in 20 draws")
-
-
-def episode_scene(record, rng: random.Random, dataset: Path) -> Scene:
-    yaws = [rng.uniform(-math.pi, math.pi) for _ in record.objects]
-    placed = zip(record.objects, (-0.085, 0.085), yaws, strict=True)
-    return Scene(tuple(SceneObject(o, 0.5, y, yaw, dataset_id=o) for o, y, yaw in placed), str(dataset.resolve()))
-
-
 def true_sizes(world: SimWorld) -> dict[str, np.ndarray]:
     """Name -> (x extent, y extent, height) of each object's axis-aligned box over all its links (a SimSNARE
     object's parts are links of its body), metres; it rests on the table."""
@@ -225,7 +207,7 @@ def main() -> None:
     for record in drafts:
         if done == args.episodes:
             break
-        redrawn += load_episode(world, record, rng, args.dataset)
+        redrawn += load_tabletop(world, record.objects, rng, args.dataset)
         expression, target = record.annotation, record.ans
         if args.expressions == "metric-size":
             said = metric_expression(record, true_sizes(world), rng)

@@ -24,12 +24,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-from episodes import SharedViewsRobot, is_right, load_episode, paired, wilson
+from episodes import SharedViewsRobot, is_right, paired, wilson
 from tqdm import tqdm
 
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.models import GroundingModel, load_grounding_model
 from snare_ros.referent import SECOND_VANTAGES, ReferentSelector, SelectorConfig
+from snare_ros.sim.tabletop import load_tabletop
 from snare_ros.sim.world import SimWorld
 
 INITIAL = "initial"
@@ -93,7 +94,7 @@ def main() -> None:
     visual: list[bool] = []
     start = time.monotonic()
     for record in tqdm(drafts, desc="episodes", unit="episode"):
-        load_episode(world, record, rng, args.dataset)
+        load_tabletop(world, record.objects, rng, args.dataset)
         truth = {t["name"]: np.array(t["position"][:2]) for t in world.ground_truth()}
         robot.objects = len(record.objects)
         robot.new_scene()

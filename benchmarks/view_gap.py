@@ -30,7 +30,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from episodes import load_episode
 from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
@@ -43,6 +42,7 @@ from snare_ros.referent import SECOND_VANTAGES
 from snare_ros.robots.sim_robot import SimRobot
 from snare_ros.sim.objects import ObjectModel
 from snare_ros.sim.objects.catalogue import load_object
+from snare_ros.sim.tabletop import load_tabletop
 from snare_ros.sim.world import SimWorld
 
 VANTAGES = ("initial", *SECOND_VANTAGES)
@@ -138,7 +138,7 @@ def robot_views(args: argparse.Namespace) -> list[RobotView]:
     views = []
     try:
         for record in tqdm([rng.choice(records) for _ in range(args.episodes)], desc="episodes", unit="episode"):
-            load_episode(world, record, rng, args.dataset)
+            load_tabletop(world, record.objects, rng, args.dataset)
             models = {o: load_object(args.dataset, o) for o in record.objects}
             for vantage in VANTAGES:
                 if robot.move(vantage):
