@@ -105,19 +105,25 @@ def build_fold(records: list[Record], image_features: dict[str, np.ndarray],
         raise ValueError(f"{source}: records list differing numbers of objects {sorted(counts)}")
     objects = sorted({o for r in records for o in r.objects})
     annotations = sorted({r.annotation for r in records})
-    object_row = {o: i for i, o in enumerate(objects)}
-    text_row = {a: i for i, a in enumerate(annotations)}
     missing = [view_key(o, v) for o in objects for v in range(NUM_VIEWS) if view_key(o, v) not in image_features]
     missing_text = [a for a in annotations if a not in text_features]
     if missing or missing_text:
         raise ValueError(f"{source}: {len(missing)} view keys (e.g. {missing[:2]}) and {len(missing_text)} "
                          f"annotations (e.g. {missing_text[:2]}) are missing from the feature files")
-    views = np.stack([[image_features[view_key(o, v)] for v in range(NUM_VIEWS)] for o in objects]).astype(np.float32)
-    texts = np.stack([text_features[a] for a in annotations]).astype(np.float32)
+    views = np.stack([[image_features[view_key(o, v)] for v in range(NUM_VIEWS)] for o in objects])
+    texts = np.stack([text_features[a] for a in annotations])
+    return indexed_fold(records, objects, views, annotations, texts)
+
+
+def indexed_fold(records: list[Record], objects: list[str], views: np.ndarray, annotations: list[str],
+                 texts: np.ndarray) -> FeatureFold:
+    """The fold over views [O, V, D] of `objects` and texts [A, D] of `annotations`, in those orders."""
+    object_row = {o: i for i, o in enumerate(objects)}
+    text_row = {a: i for i, a in enumerate(annotations)}
     return FeatureFold(
         records=records,
-        object_views=normalise(torch.from_numpy(views)),
-        texts=normalise(torch.from_numpy(texts)),
+        object_views=normalise(torch.from_numpy(np.asarray(views, np.float32))),
+        texts=normalise(torch.from_numpy(np.asarray(texts, np.float32))),
         object_index=torch.tensor([[object_row[o] for o in r.objects] for r in records]),
         text_index=torch.tensor([text_row[r.annotation] for r in records]),
         labels=torch.tensor([UNLABELLED if r.ans is None else r.ans for r in records]),

@@ -39,8 +39,8 @@ from snare_ros.sim.world import SimWorld
 from ..checkpoint import load_module_weights, read_checkpoint, save_checkpoint
 from ..encoders import Encoder, resize_crops
 from ..grounding import build_encoder, load_head
-from ..heads import MatchHead, normalise
-from .features import FeatureFold
+from ..heads import MatchHead
+from .features import FeatureFold, indexed_fold
 
 VANTAGES = ("initial", *SECOND_VANTAGES)
 SAME_OBJECT_M = 0.085  # a segmented object nearer (x, y) a placed object's centre than half their spacing is its
@@ -110,10 +110,10 @@ def look_everywhere(job: tuple[Path, int, int, tuple[str, ...]]) -> tuple[int, t
         if not robot.move(vantage):
             continue
         for seen in robot.look():
-            name = min(centres, key=lambda n: np.linalg.norm(centres[n] - np.array(seen.position[:2])))
+            distance, name = min((float(np.linalg.norm(c - np.array(seen.position[:2]))), n)
+                                 for n, c in centres.items())
             area = seen.box[2] * seen.box[3]  # (x, y, width, height)
-            if np.linalg.norm(centres[name] - np.array(seen.position[:2])) <= SAME_OBJECT_M \
-                    and area > areas.get((name, v), -1):
+            if distance <= SAME_OBJECT_M and area > areas.get((name, v), -1):
                 crops[name, v], areas[name, v] = resize_crops([seen.crop], CROP_SIZE)[0], area
     return placement, objects, crops
 
@@ -141,9 +141,9 @@ class RobotFold:
     seen: torch.Tensor
 
 
-def usable(seen: np.ndarray) -> np.ndarray:
-    """[O, P, V] -> [O, P]: placements with the initial view and at least one second vantage seen, the two views
-    the grounder pools."""
+def usable(seen: np.ndarray | torch.Tensor) -> np.ndarray | torch.Tensor:
+    """[O, P, V] -> [O, P] (numpy or torch): placements with the initial view and at least one second vantage
+    seen, the two views the grounder pools."""
     return seen[:, :, 0] & seen[:, :, 1:].any(-1)
 
 
@@ -157,15 +157,8 @@ def robot_fold(views: RobotViews, records: list[Record], encoder: Encoder) -> Ro
     flat = views.crops[rows].reshape(-1, *views.crops.shape[3:])
     features = np.concatenate([encoder.encode_images(list(flat[i:i + 512])) for i in range(0, len(flat), 512)])
     annotations = sorted({r.annotation for r in records})
-    object_row, text_row = {o: i for i, o in enumerate(objects)}, {a: i for i, a in enumerate(annotations)}
-    fold = FeatureFold(
-        records=records,
-        object_views=normalise(torch.from_numpy(features.reshape(len(objects), -1, features.shape[-1]))),
-        texts=normalise(torch.from_numpy(encoder.encode_text(annotations))),
-        object_index=torch.tensor([[object_row[o] for o in r.objects] for r in records]),
-        text_index=torch.tensor([text_row[r.annotation] for r in records]),
-        labels=torch.tensor([r.ans for r in records]),
-        visual=torch.tensor([bool(r.visual) for r in records]))
+    fold = indexed_fold(records, objects, features.reshape(len(objects), -1, features.shape[-1]), annotations,
+                        encoder.encode_text(annotations))
     return RobotFold(fold, torch.from_numpy(views.seen[rows]))
 
 
@@ -176,7 +169,7 @@ def grounder_views(seen: torch.Tensor, objects: torch.Tensor, generator: torch.G
     out = torch.zeros((*objects.shape, 2), dtype=torch.long)
     for b, m in np.ndindex(*objects.shape):
         sight = seen[objects[b, m]]
-        placements_ok = torch.nonzero(sight[:, 0] & sight[:, 1:].any(-1))[:, 0]
+        placements_ok = torch.nonzero(usable(sight[None])[0])[:, 0]
         placement = int(placements_ok[torch.randint(len(placements_ok), (1,), generator=generator)])
         seconds = torch.nonzero(sight[placement, 1:])[:, 0] + 1
         second = int(seconds[torch.randint(len(seconds), (1,), generator=generator)])
