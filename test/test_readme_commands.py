@@ -147,6 +147,8 @@ RULES = [
     Rule(r"^(\.venv/bin/python )?benchmarks/vantages\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
     Rule(r"^(\.venv/bin/python )?benchmarks/checkpoints\.py ", "smaller",
          {"--baseline": "models/checkpoints/default.pt", "--dataset": "{tiny}", "--records": "20"}),
+    Rule(r"^(\.venv/bin/python )?benchmarks/view_redraw\.py ", "smaller",
+         {"--dataset": "{tiny}", "--heads": "lagor", "--out": "{tmp}/redraw"}),
     Rule(r"^\.venv/bin/python -m snare_ros\.models\.training\.robot_views (render|finetune) ", "help",
          why="minutes of the medium preset; test_robot_views.py renders and fine-tunes on a tiny SimSNARE"),
     Rule(r"^(\.venv/bin/python )?benchmarks/robot_views\.py ", "help",

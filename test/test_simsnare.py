@@ -144,13 +144,23 @@ def test_parts_of_one_role_that_run_together_cannot_be_counted():
     assert not run_together([measure_view(labels, len(model.parts))] * NUM_VIEWS, legs, contrasting(model)).any()
 
 
+def test_proportions_are_the_objects_own_and_shown_by_their_views():
+    mug = object_facts(build_object("mug", 0), unseen(build_object("mug", 0)))
+
+    def reshaped(real: float, shown: float) -> dict:
+        """The mug made `real` times taller for its width, its silhouettes `shown` times taller."""
+        return {**mug, "height": mug["height"] * real, "proportion": mug["proportion"] * shown}
+
+    taller = Claim("bigger", "height", direction=1)
+    assert taller.verdict(reshaped(1.5, 1.2), mug) is True and taller.verdict(mug, reshaped(1.5, 1.2)) is False
+    assert taller.verdict(reshaped(1.1, 1.5), mug) is None  # under the margin, however tall it looks
+    assert taller.verdict(reshaped(1.0, 1.5), mug) is None  # looks taller (a lower camera) but is not
+    assert taller.verdict(reshaped(1.5, 1.0), mug) is None  # is taller but its views do not show it
+    assert taller.verdict(mug, reshaped(1.5, 1.0)) is None
+
+
 def test_claims_need_a_visible_margin_over_the_other_object():
     mug = object_facts(build_object("mug", 0), unseen(build_object("mug", 0)))
-    slightly_taller = {**mug, "proportion": mug["proportion"] * 1.1}
-    much_taller = {**mug, "proportion": mug["proportion"] * 1.5}
-    taller = Claim("bigger", "height", direction=1)
-    assert taller.verdict(slightly_taller, mug) is None and taller.verdict(much_taller, mug) is True
-    assert taller.verdict(mug, much_taller) is False
     mixed = {**mug, "color_share": {"red": 0.45, "blue": 0.4, "white": 0.15}, "color": "red"}
     assert Claim("color", "red").verdict(mixed, mug) is None
     assert Claim("color", "blue").verdict(mixed, mug) is None and Claim("color", "white").verdict(mixed, mug) is False

@@ -35,9 +35,11 @@ from .language import (
 )
 from .visibility import MIN_VIEWS_SHOWN
 
-# Margins a person can see in the views: proportions (silhouette height/width) and a part's share
+# Margins a person can see in the views: proportions (the object's height/width) and a part's share
 # of its object's pixels.
 PROPORTION_RATIO = 1.25
+# ... and the views' silhouettes must show it too, by the margin benchmarks/simsnare_audit.py judges them by.
+SHOWN_PROPORTION_RATIO = 1.1
 # Objects lying flat (a hammer, a spatula) have no height one would compare: "the taller hammer".
 MIN_STANDING_RATIO = 0.35
 PART_SHARE_RATIO = 1.5
@@ -92,10 +94,9 @@ class Claim:
         if self.kind == "shape":
             return shape_verdict(obj, other, self.value)
         if self.kind == "bigger":
-            if min(o["height"] / o["width"] for o in (obj, other)) < MIN_STANDING_RATIO:
+            if min(real_proportion(o) for o in (obj, other)) < MIN_STANDING_RATIO:
                 return None
-            sign = self.direction if self.value == "height" else -self.direction
-            return compare(obj["proportion"], other["proportion"], sign, PROPORTION_RATIO)
+            return proportion_verdict(obj, other, self.direction if self.value == "height" else -self.direction)
         if self.kind == "part_bigger":
             if not (part_verdict(obj, self.role) and part_verdict(other, self.role)):
                 return None
@@ -154,22 +155,36 @@ def shape_verdict(obj: dict, other: dict, word: str) -> bool | None:
         margin = True
     else:
         quantity, sign = measured
-        margin = compare(measure(obj, quantity), measure(other, quantity), sign, ratio_of(quantity)) is True
+        margin = margin_verdict(obj, other, quantity, sign) is True
     if word in obj["shape"]:
         return True if margin else None
     opposite = any(w in obj["shape"] for w in SHAPE_OPPOSITES.get(word, ()))
     if measured is None:
         return False if opposite else None
-    reverse = compare(measure(obj, quantity), measure(other, quantity), -sign, ratio_of(quantity)) is True
+    reverse = margin_verdict(obj, other, quantity, -sign) is True
     return False if opposite and reverse else None
 
 
-def ratio_of(quantity: str) -> float:
-    return PROPORTION_RATIO if quantity == "proportion" else PART_SHARE_RATIO
+def margin_verdict(obj: dict, other: dict, quantity: str, sign: int) -> bool | None:
+    """Does obj exceed other in the quantity (proportions or a part's share of the pixels) by its margin?"""
+    if quantity == "proportion":
+        return proportion_verdict(obj, other, sign)
+    return compare(obj["part_share"].get(quantity, 0.0), other["part_share"].get(quantity, 0.0), sign,
+                   PART_SHARE_RATIO)
 
 
-def measure(obj: dict, quantity: str) -> float:
-    return obj["proportion"] if quantity == "proportion" else obj["part_share"].get(quantity, 0.0)
+def real_proportion(obj: dict) -> float:
+    return obj["height"] / obj["width"]
+
+
+def proportion_verdict(obj: dict, other: dict, sign: int) -> bool | None:
+    """The objects' own height/width ratios compared by PROPORTION_RATIO, where the views' silhouettes show the
+    same by SHOWN_PROPORTION_RATIO. The silhouettes alone would not do: how tall an object looks depends as much
+    on how high the camera stood as on the object, so a claim judged on them holds of one camera and not of the
+    object; the object's ratios alone would claim what its views may not show."""
+    real = compare(real_proportion(obj), real_proportion(other), sign, PROPORTION_RATIO)
+    shown = compare(obj["proportion"], other["proportion"], sign, SHOWN_PROPORTION_RATIO)
+    return real if real is not None and shown is real else None
 
 
 def compare(mine: float, theirs: float, sign: int, ratio: float) -> bool | None:
