@@ -7,6 +7,7 @@ import cv2
 import numpy as np
 import pybullet as p
 import pytest
+import torch
 
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import object_captions, view_facts
@@ -33,6 +34,9 @@ from snare_ros.dataset.simsnare.visibility import (
     run_together,
 )
 from snare_ros.dataset.snare_format import load_records, view_key
+from snare_ros.models.encoders import MiniLMCNNEncoder
+from snare_ros.models.training.extract import extract_features
+from snare_ros.models.training.features import read_feature_file
 from snare_ros.sim.objects import PALETTE, build_object, spawn_object
 from snare_ros.sim.objects.catalogue import load_object
 
@@ -271,3 +275,23 @@ def test_data_of_another_dataset_version_is_refused(dataset, tmp_path):
     with pytest.raises(ValueError, match="version"):
         generate(tmp_path, TINY, seed=3, image_size=96)
     assert dataset_version([tmp_path / "elsewhere" / "train.json"]) is None
+
+
+def test_features_are_extracted_again_when_a_view_is_rendered_again(dataset, tmp_path):
+    out, _ = dataset
+    torch.manual_seed(0)
+    encoder = MiniLMCNNEncoder()
+    folds = {"test": out / "test.json"}
+    first = read_feature_file(extract_features(encoder, folds, out / "views", tmp_path, progress=False).image_features)
+    object_id = load_records(out / "test.json")[0].objects[0]
+    view = out / "views" / f"{view_key(object_id, 0)}.png"
+    original = view.read_bytes()
+    try:
+        cv2.imwrite(str(view), cv2.flip(cv2.imread(str(view)), 0))
+        again = read_feature_file(extract_features(encoder, folds, out / "views", tmp_path,
+                                                   progress=False).image_features)
+    finally:
+        view.write_bytes(original)
+    key = view_key(object_id, 0)
+    assert not np.allclose(first[key], again[key])
+    assert np.allclose(first[view_key(object_id, 1)], again[view_key(object_id, 1)])

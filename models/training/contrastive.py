@@ -42,12 +42,18 @@ class ContrastiveConfig:
     part_loss_weight: float = 0.0
 
 
+def views_fingerprint(views_dir: str | Path, object_ids: list[str]) -> str:
+    """Digest of the objects' view files (paths and modification times): a view rendered again changes it."""
+    paths = [Path(views_dir) / f"{view_key(o, v)}.png" for o in object_ids for v in range(NUM_VIEWS)]
+    stamps = [f"{p}:{p.stat().st_mtime_ns}" if p.is_file() else str(p) for p in paths]
+    return hashlib.sha256("|".join(stamps).encode()).hexdigest()[:16]
+
+
 def load_view_images(views_dir: str | Path, object_ids: list[str], resolution: int,
                      cache_dir: str | Path | None = None) -> np.ndarray:
     """[O, 8, r, r, 3] uint8 from views/<id>-<6..13>.png, resized as encode_images resizes crops."""
     paths = [Path(views_dir) / f"{view_key(o, v)}.png" for o in object_ids for v in range(NUM_VIEWS)]
-    stamps = [f"{p}:{p.stat().st_mtime_ns}" if p.is_file() else str(p) for p in paths]
-    digest = hashlib.sha256("|".join([str(resolution), *stamps]).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(f"{resolution}|{views_fingerprint(views_dir, object_ids)}".encode()).hexdigest()[:16]
     cache = Path(cache_dir) / f"views-{digest}.npy" if cache_dir else None
     if cache is not None and cache.is_file():
         return np.load(cache)

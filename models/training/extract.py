@@ -18,7 +18,7 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.snare_format import load_records, view_key
 
 from ..encoders import MiniLMCNNEncoder
-from .contrastive import load_view_images
+from .contrastive import load_view_images, views_fingerprint
 from .features import IMAGE_FILE, TEXT_FILE, FeatureData, file_fingerprint, write_feature_file
 
 BATCH = 256
@@ -38,14 +38,14 @@ def extract_features(encoder: MiniLMCNNEncoder, folds: dict[str, Path], views_di
     """Write <out_dir>/{image,text}_features.json.gz for all objects and annotations of the folds."""
     out_dir = Path(out_dir)
     data = FeatureData(folds=dict(folds), image_features=out_dir / IMAGE_FILE, text_features=out_dir / TEXT_FILE)
+    records = [r for path in folds.values() for r in load_records(path)]
+    objects = sorted({o for r in records for o in r.objects})
     stamp = {"encoder": encoder_fingerprint(encoder), "folds": file_fingerprint(list(folds.values())),
-             "dataset_version": dataset_version}
+             "views": views_fingerprint(views_dir, objects), "dataset_version": dataset_version}
     stamp_file = out_dir / "fingerprint.json"
     if stamp_file.is_file() and json.loads(stamp_file.read_text()) == stamp \
             and data.image_features.is_file() and data.text_features.is_file():
         return data
-    records = [r for path in folds.values() for r in load_records(path)]
-    objects = sorted({o for r in records for o in r.objects})
     annotations = sorted({r.annotation for r in records})
     images = load_view_images(views_dir, objects, encoder.resolution, cache_dir)
     encoder.eval()

@@ -25,6 +25,6 @@ Build it with `python -m snare_ros.dataset.simsnare [--preset tiny|medium|defaul
 
 Every claim of an expression is checked against the rendered views (visibility.py, expressions.py):
 the views are scaled to fill the crop, as SNARE's renders are, so comparatives are about proportions
-(taller for its width: the object's own height/width, where its silhouettes do not show the reverse), never
-absolute size.
+(taller for its width: the object's own height/width, and its silhouettes showing it too), never absolute
+size.
 """

@@ -31,8 +31,8 @@ EXPRESSIONS_PER_TYPE = 3
 DISTRACTOR_TRIES = 8
 PROGRESS_FILE = "rendered.jsonl"
 # Version 2: claims checked against what the rendered views show; version 3: proportion claims of the
-# objects' own height/width (version 2 judged them on one camera's silhouettes); features, checkpoints and
-# renders of another version are refused.
+# objects' own height/width as well as shown by their silhouettes (version 2 judged them on one camera's
+# silhouettes alone); features, checkpoints and renders of another version are refused.
 DATASET_VERSION = 3
 
 
