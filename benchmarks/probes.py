@@ -10,8 +10,9 @@ the views of one object are not independent). The encoder never saw a probe-test
 grounding heads are scored; --split objects scores on 30% of the val and test folds' objects and fits on
 all the others, so the probe has seen their categories: is the fact in the features at all? Encoders:
 the checkpoint's CNN at its projection output and before it; floors: the same CNN with random weights,
-the 64 px crops downsampled to 16 px as raw pixels, and colour histograms of the crops at 64 px and at
-the stored size (which colours a view shows, wherever they are: does the resolution keep a part's colour).
+the 64 px crops downsampled to 16 px as raw pixels, colour histograms of the crops at 64 px and at
+the stored size (which colours a view shows, wherever they are: does the resolution keep a part's colour),
+and the crops' silhouette profiles (the outline alone, measured the same way for every category).
 
 Text side: sentences from templates over the generator's vocabulary (language.py), each task holding
 out words and templates: negation ("with a handle" / "without a handle"), part-colour binding ("a red
@@ -28,6 +29,7 @@ The last line of stdout is one JSON object with every probe.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 import warnings
@@ -51,13 +53,20 @@ from snare_ros.dataset.simsnare.expressions import article
 from snare_ros.dataset.simsnare.language import COMPARATIVES, COUNTABLE, NOUNS, NUMBER_WORDS, PARTS
 from snare_ros.dataset.snare_format import view_key
 from snare_ros.models import load_grounding_model
-from snare_ros.models.encoders import MiniLMCNNEncoder, SmallImageNet, colour_histograms, minilm_embeddings
+from snare_ros.models.encoders import (
+    MiniLMCNNEncoder,
+    SmallImageNet,
+    colour_histograms,
+    minilm_embeddings,
+    object_pixels,
+)
 from snare_ros.models.training.contrastive import load_view_images
 from snare_ros.sim.objects import COLOR_SYNONYMS
 
 HELD_OUT_PERCENT = 30
 BOOTSTRAP = 300
 PIXEL_SIDE = 16
+SILHOUETTE_BANDS = 16  # horizontal and vertical bands of the crop: 4 px each at 64 px
 BATCH = 256
 PROBE_C = 1.0
 PROBE_ITERATIONS = 300
@@ -248,6 +257,29 @@ def full_size_histograms(views_dir: Path, ids: list[str]) -> Features:
     return np.stack(rows)
 
 
+def runs(on: torch.Tensor, dim: int) -> torch.Tensor:
+    """bool [B, H, W] -> [B, W or H]: how many separate stretches of object each row (dim=2) or column
+    (dim=1) crosses."""
+    on = on.long()
+    starts = (on.narrow(dim, 1, on.shape[dim] - 1) > on.narrow(dim, 0, on.shape[dim] - 1)).sum(dim)
+    return (starts + on.narrow(dim, 0, 1).squeeze(dim)).float()
+
+
+def silhouette_profile(images: torch.Tensor) -> torch.Tensor:
+    """uint8 [B, H, W, 3] -> [B, 4 * SILHOUETTE_BANDS + 4]: the object's outline measured in bands of the crop: its
+    width at each height and height at each width (tapering, flaring, a wide top), how many stretches of
+    object each band crosses (legs side by side, a handle's loop, a gap between parts), its extent, aspect
+    and fill. The probes found shapes and parts carry poorly to unseen categories in the CNN's features;
+    these are measured the same way whatever the category: a floor for what the outline alone says."""
+    on = object_pixels(images)
+    bands = functools.partial(torch.nn.functional.adaptive_avg_pool1d, output_size=SILHOUETTE_BANDS)
+    profiles = torch.stack([on.float().mean(dim=2), on.float().mean(dim=1), runs(on, 2) / 4, runs(on, 1) / 4], 1)
+    height, width = on.any(dim=2).float().mean(dim=1), on.any(dim=1).float().mean(dim=1)
+    fill = on.float().mean(dim=(1, 2)) / (height * width).clamp_min(1e-6)
+    aspect = torch.log(height.clamp_min(1e-3) / width.clamp_min(1e-3))
+    return torch.cat([bands(profiles).flatten(1), torch.stack([height, width, fill, aspect], 1)], dim=1)
+
+
 def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, Features]:
     """Per encoder, [N, D] features of [N, r, r, 3] uint8 views (the encoder's resolution)."""
     flat = torch.from_numpy(images)
@@ -258,6 +290,7 @@ def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, F
     before, projected = cnn_features(encoder.image_net.eval(), flat)
     return {f"colours {encoder.resolution}px": np.stack([colour_histogram(image) for image in images]),
             f"pixels {PIXEL_SIDE}px": pixels.reshape(len(images), -1).astype(np.float32),
+            f"silhouette {encoder.resolution}px": silhouette_profile(flat).numpy(),
             "cnn random": random_cnn, "cnn pre-proj": before, "cnn": projected}
 
 

@@ -100,6 +100,11 @@ def conv_block(n_in: int, n_out: int) -> list[nn.Module]:
             nn.MaxPool2d(2)]
 
 
+def object_pixels(images: torch.Tensor) -> torch.Tensor:
+    """uint8 [B, H, W, 3] -> bool [B, H, W]: the pixels that are not square_crop's background."""
+    return (images != torch.tensor(BACKGROUND_RGB, dtype=images.dtype)).any(dim=-1)
+
+
 def colour_histograms(images: torch.Tensor, levels: int = COLOUR_LEVELS) -> torch.Tensor:
     """uint8 [B, H, W, 3] -> [B, HISTOGRAM_DIM]: the share of the object's pixels (not the background) in
     each colour bin, over the whole crop and in each quadrant (where a colour is: a lid on top, legs
@@ -111,7 +116,7 @@ def colour_histograms(images: torch.Tensor, levels: int = COLOUR_LEVELS) -> torc
     colour_bin = (q[..., 0] * levels + q[..., 1]) * levels + q[..., 2]
     region = (torch.arange(height)[:, None] >= height // 2).long() * 2 + (torch.arange(width)[None, :] >= width // 2)
     index = (torch.arange(count)[:, None, None] * 4 + region) * bins_per_region + colour_bin
-    on_object = (images != torch.tensor(BACKGROUND_RGB, dtype=images.dtype)).any(dim=-1)
+    on_object = object_pixels(images)
     counts = torch.bincount(index[on_object], minlength=count * 4 * bins_per_region).view(count, 4, -1).float()
     quadrants = counts / counts.sum(dim=-1, keepdim=True).clamp_min(1.0)
     whole = counts.sum(dim=1) / counts.sum(dim=(1, 2))[:, None].clamp_min(1.0)

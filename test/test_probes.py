@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import probes  # noqa: E402
 
-IMAGE_ENCODERS = {"colours full size", "colours 64px", "pixels 16px", "cnn random", "cnn pre-proj", "cnn"}
+IMAGE_ENCODERS = {"colours full size", "colours 64px", "pixels 16px", "silhouette 64px", "cnn random", "cnn pre-proj",
+                  "cnn"}
 TEXT_ENCODERS = {"bag of words", "minilm", "minilm+proj"}
 TEXT_TASKS = {"negation (with/without)", "counts (two/three...)", "synonyms: colour words",
               "synonyms: comparatives", "synonyms: category nouns",
