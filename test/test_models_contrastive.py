@@ -9,6 +9,7 @@ import torch
 from fixtures.synthetic import object_entry
 
 from snare_ros.constants import NUM_VIEWS
+from snare_ros.dataset.simsnare.captions import counterfactual, view_facts
 from snare_ros.dataset.snare_format import view_key
 from snare_ros.models.training.contrastive import (
     CaptionSet,
@@ -106,3 +107,48 @@ def test_the_part_read_out_sees_part_facts_only_and_reaches_the_image_net():
                                                                 part_loss_weight=w), progress=False)
                .image_net.readout.weight for w in (0.0, 5.0)]
     assert not torch.equal(*weights), "the part loss changes what the image net learns"
+
+
+def test_a_counterfactual_caption_is_false_of_its_view_by_one_fact():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    objects[1]["attributes"]["parts"].pop("handle")
+    rng = np.random.default_rng(0)
+    changed = set()
+    for o, obj in enumerate(objects):
+        for view in range(NUM_VIEWS):
+            for _ in range(20):
+                text, facts = counterfactual(obj, view, rng, absent=("handle",) if o else ())
+                false = facts - view_facts(obj, view)
+                assert len(false) == 1, (text, false)
+                changed.add(next(iter(false)).split(":")[0])
+                if o == 1 and "handle" in text:
+                    assert false == {"part:handle"}, "the mug without a handle said to have one"
+    assert changed == {"color", "lacks", "part", "part_color", "count"}
+
+
+def test_counterfactuals_are_hard_negatives_of_their_own_image_only_in_the_images_softmax():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    captions = CaptionSet.build(objects, per_view=2, rng=np.random.default_rng(0), counterfactuals_per_view=2)
+    truth = true_of(captions.caption_facts, captions.image_facts)
+    for image, rows in enumerate(captions.counterfactuals_of_image):
+        assert len(rows) == 2 and not truth[rows, image].any()
+        assert truth[captions.captions_of_image[image], image].all()
+    plain = CaptionSet.build(objects, per_view=2, rng=np.random.default_rng(0))
+    assert plain.texts == captions.texts[:len(plain.texts)] and not any(map(len, plain.counterfactuals_of_image))
+    torch.manual_seed(0)
+    text, image = torch.randn(3, 16), torch.randn(2, 16)
+    scale = torch.tensor(np.log(10.0))
+    own = torch.tensor([[True, False], [False, True], [False, False]])  # row 2 is true of neither image
+    logits = 10.0 * torch.nn.functional.normalize(text, dim=-1) @ torch.nn.functional.normalize(image, dim=-1).T
+    expected = -(logits[:2].log_softmax(1).diagonal().mean() + logits.T.log_softmax(1)[[0, 1], [0, 1]].mean()) / 2
+    assert torch.isclose(contrastive_loss(text, image, scale, own), expected)
+    assert contrastive_loss(text, image, scale, own) > contrastive_loss(text[:2], image, scale, own[:2])
+
+
+def test_pre_training_with_counterfactuals_learns_otherwise_and_as_before_without_them():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    images = np.random.default_rng(1).integers(0, 255, (2, NUM_VIEWS, 16, 16, 3), dtype=np.uint8)
+    weights = [train_encoder(objects, images, ContrastiveConfig(epochs=1, batch_size=4, resolution=16,
+                                                                counterfactuals_per_view=n), progress=False)
+               .image_net.readout.weight for n in (0, 1, 0)]
+    assert not torch.equal(weights[0], weights[1]) and torch.equal(weights[0], weights[2])

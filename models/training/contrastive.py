@@ -20,7 +20,7 @@ import torch.nn.functional as F  # noqa: N812
 from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
-from snare_ros.dataset.simsnare.captions import object_captions, view_facts
+from snare_ros.dataset.simsnare.captions import counterfactual, object_captions, view_facts
 from snare_ros.dataset.snare_format import view_key
 
 from ..encoders import MiniLMCNNEncoder, PhraseTable, minilm_embeddings, resize_crops
@@ -40,6 +40,9 @@ class ContrastiveConfig:
     # one classifier per part role across every category, so the features say "has a lid" in a way that does
     # not depend on the category (the probes: part presence carries poorly to unseen categories). 0 = off.
     part_loss_weight: float = 0.0
+    # Counterfactual captions made per view (captions.counterfactual: false of it by one fact); each anchor of a
+    # batch brings one as a hard negative its image must rank below its true captions. 0 = off.
+    counterfactuals_per_view: int = 0
 
 
 def views_fingerprint(views_dir: str | Path, object_ids: list[str]) -> str:
@@ -88,6 +91,7 @@ class CaptionSet:
     image_facts: torch.Tensor  # [O * 8, F] float 0/1
     captions_of_image: list[torch.Tensor]  # flat image index -> caption rows
     vocabulary: dict[str, int]  # fact -> column
+    counterfactuals_of_image: list[torch.Tensor]  # flat image index -> rows of captions false of it by one fact
 
     def part_columns(self) -> torch.Tensor:
         """Columns of the facts about parts: which a view shows, which its object lacks."""
@@ -95,7 +99,8 @@ class CaptionSet:
                             dtype=torch.long)
 
     @classmethod
-    def build(cls, objects: list[dict], per_view: int, rng: np.random.Generator) -> CaptionSet:
+    def build(cls, objects: list[dict], per_view: int, rng: np.random.Generator,
+              counterfactuals_per_view: int = 0) -> CaptionSet:
         images = [view_facts(obj, v) for obj in objects for v in range(NUM_VIEWS)]
         roles: dict[str, set[str]] = {}
         for obj in objects:
@@ -103,7 +108,9 @@ class CaptionSet:
         absent = [tuple(sorted(roles[obj["category"]] - set(obj["attributes"]["parts"]))) for obj in objects]
         captions = [(o * NUM_VIEWS + v, text, facts) for o, obj in enumerate(objects)
                     for v, view in enumerate(object_captions(obj, rng, per_view, absent[o])) for text, facts in view]
-        vocabulary = {fact: i for i, fact in enumerate(sorted(set().union(*images)))}
+        false = [(o * NUM_VIEWS + v, *made) for o, obj in enumerate(objects) for v in range(NUM_VIEWS)
+                 for _ in range(counterfactuals_per_view) if (made := counterfactual(obj, v, rng, absent[o]))]
+        vocabulary = {fact: i for i, fact in enumerate(sorted(set().union(*images, *(c[2] for c in false))))}
 
         def multi_hot(sets: list[frozenset[str]]) -> torch.Tensor:
             out = torch.zeros((len(sets), len(vocabulary)))
@@ -111,11 +118,14 @@ class CaptionSet:
                 out[row, [vocabulary[f] for f in facts]] = 1.0
             return out
 
-        image_of_caption = torch.tensor([c[0] for c in captions])
-        order = torch.argsort(image_of_caption, stable=True)
-        counts = torch.bincount(image_of_caption, minlength=len(images)).tolist()
-        return cls([c[1] for c in captions], image_of_caption, multi_hot([c[2] for c in captions]),
-                   multi_hot(images), list(order.split(counts)), vocabulary)
+        def rows_of_image(image_of_row: torch.Tensor, offset: int) -> list[torch.Tensor]:
+            order = torch.argsort(image_of_row, stable=True) + offset
+            return list(order.split(torch.bincount(image_of_row, minlength=len(images)).tolist()))
+
+        image_of_caption = torch.tensor([c[0] for c in captions + false], dtype=torch.long)
+        return cls([c[1] for c in captions + false], image_of_caption, multi_hot([c[2] for c in captions + false]),
+                   multi_hot(images), rows_of_image(image_of_caption[:len(captions)], 0), vocabulary,
+                   rows_of_image(image_of_caption[len(captions):], len(captions)))
 
 
 def true_of(caption_facts: torch.Tensor, image_facts: torch.Tensor) -> torch.Tensor:
@@ -125,11 +135,13 @@ def true_of(caption_facts: torch.Tensor, image_facts: torch.Tensor) -> torch.Ten
 
 def contrastive_loss(text: torch.Tensor, images: torch.Tensor, scale: torch.Tensor,
                      positive: torch.Tensor) -> torch.Tensor:
-    """Symmetric InfoNCE over text [N, D] and images [N, D] (row i of each a true pair), with every
-    true pair of the batch (positive [N, N]) in the targets."""
+    """Symmetric InfoNCE over text [T, D] and images [N, D], with every true pair of the batch (positive
+    [T, N]) in the targets; a text true of no image of the batch (a hard negative) only competes for the
+    images."""
     logits = scale.exp().clamp(max=100.0) * F.normalize(text, dim=-1) @ F.normalize(images, dim=-1).T
     target = positive.float()
-    loss_text = -(target / target.sum(1, keepdim=True) * logits.log_softmax(dim=1)).sum(dim=1).mean()
+    true = target.sum(1) > 0
+    loss_text = -(target[true] / target[true].sum(1, keepdim=True) * logits[true].log_softmax(dim=1)).sum(1).mean()
     loss_image = -(target.T / target.sum(0)[:, None] * logits.T.log_softmax(dim=1)).sum(dim=1).mean()
     return (loss_text + loss_image) / 2
 
@@ -147,13 +159,21 @@ def batch_images(anchors: torch.Tensor, category_of: torch.Tensor, generator: to
     return torch.cat([anchors, objects * NUM_VIEWS + other_view, look_alike * NUM_VIEWS + any_view])
 
 
+def one_of(rows_of_image: list[torch.Tensor], images: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """One row drawn from each image's rows, for the images that have any."""
+    options = [rows_of_image[i] for i in images.tolist() if len(rows_of_image[i])]
+    return torch.stack([o[torch.randint(len(o), (1,), generator=generator)][0] for o in options]) if options \
+        else torch.zeros(0, dtype=torch.long)
+
+
 def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveConfig, seed: int = 0,
                   progress: bool = True) -> MiniLMCNNEncoder:
     """Pre-train projection + CNN on captions of the objects' views (images[i] are objects[i]'s 8 views);
     returned frozen."""
     torch.manual_seed(seed)
     generator = torch.Generator().manual_seed(seed)
-    captions = CaptionSet.build(objects, config.captions_per_view, np.random.default_rng(seed))
+    captions = CaptionSet.build(objects, config.captions_per_view, np.random.default_rng(seed),
+                                config.counterfactuals_per_view)
     table = PhraseTable(captions.texts)
     phrase_embeddings = minilm_embeddings(table.phrases, progress=progress)
     categories = sorted({obj["category"] for obj in objects})
@@ -172,8 +192,8 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
         encoder.train()
         for anchors in torch.randperm(len(flat_images), generator=generator).split(config.batch_size):
             members = batch_images(anchors, category_of, generator)
-            rows = torch.stack([options[torch.randint(len(options), (1,), generator=generator)][0]
-                                for options in (captions.captions_of_image[i] for i in members.tolist())])
+            rows = torch.cat([one_of(captions.captions_of_image, members, generator),
+                              one_of(captions.counterfactuals_of_image, anchors, generator)])
             positive = true_of(captions.caption_facts[rows], captions.image_facts[members])
             image_features = encoder.image_net(shifted(flat_images[members], config.max_shift, generator))
             loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings), image_features,

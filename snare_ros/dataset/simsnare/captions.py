@@ -7,7 +7,10 @@ sometimes says where the camera is, so the features it teaches are view-dependen
 
 A caption comes with its facts ("noun:mug", "part:handle", "lacks:lid", "view:2", ...); a caption is true of an
 image when its facts are a subset of the image's (view_facts), which is how pre-training tells true
-pairs from false ones within a batch.
+pairs from false ones within a batch. A counterfactual caption is false of its view by one fact (a part the
+object lacks said to be there, one it shows said to be missing, a colour or a count changed): the hard
+negatives of NegCLIP (Yuksekgonul et al., 2023), so that an image must tell "a mug with a lid" from "a mug
+without a lid", not only a mug from a pan.
 """
 
 from __future__ import annotations
@@ -102,6 +105,43 @@ def caption(obj: dict, view: int, rng: np.random.Generator, absent: tuple[str, .
         text += f", seen {VIEW_PHRASES[view]}"
         facts.add(f"view:{view}")
     return text, frozenset(facts)
+
+
+def counterfactual(obj: dict, view: int, rng: np.random.Generator,
+                   absent: tuple[str, ...] = ()) -> tuple[str, frozenset[str]] | None:
+    """A caption of this view false of it by exactly one fact, with its facts (the false one among them, so it
+    stays true of any image that has them); None when the view offers nothing to change."""
+    attributes = obj["attributes"]
+    shown = [role for role in sorted(attributes["parts"]) if view in obj["visible"].get(role, ())]
+    counted = [role for role in shown if role in COUNTABLE and view in obj["countable"].get(role, ())]
+    changes = [("has", role) for role in absent] + [("lacks", role) for role in shown]
+    changes += [("part colour", role) for role in shown] + [("count", role) for role in counted]
+    changes.append(("colour", ""))
+    kind, role = changes[int(rng.integers(len(changes)))]
+    facts = {f"noun:{obj['category']}"}
+    color = attributes["color"]
+    if kind == "colour":
+        color = pick(sorted(set(COLOR_SYNONYMS) - {color}), rng)
+    words = [pick(COLOR_SYNONYMS[color], rng)] if kind == "colour" or rng.random() < COLOR_RATE else []
+    if words:
+        facts.add(f"color:{color}")
+    noun_phrase = " ".join([*words, pick(NOUNS[obj["category"]], rng)])
+    text = " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
+    if kind == "lacks":
+        facts.add(f"lacks:{role}")
+        return f"{text} {lacks_phrase(role, rng)}", frozenset(facts)
+    if kind == "colour":
+        return text, frozenset(facts)
+    count = attributes["parts"].get(role, 1)
+    part_color = None
+    if kind == "part colour":
+        part_color = pick(sorted(set(COLOR_SYNONYMS) - {attributes["part_colors"][role]}), rng)
+        facts.add(f"part_color:{role}:{part_color}")
+    if kind == "count":
+        count = count + 1 if count == 1 or rng.random() < 0.5 else count - 1
+        facts.add(f"count:{role}:{count}")
+    facts.add(f"part:{role}")
+    return f"{text} with {part_phrase(role, count, part_color, kind == 'count', rng)}", frozenset(facts)
 
 
 def object_captions(obj: dict, rng: np.random.Generator, per_view: int,
