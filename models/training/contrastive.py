@@ -108,8 +108,8 @@ class CaptionSet:
         absent = [tuple(sorted(roles[obj["category"]] - set(obj["attributes"]["parts"]))) for obj in objects]
         captions = [(o * NUM_VIEWS + v, text, facts) for o, obj in enumerate(objects)
                     for v, view in enumerate(object_captions(obj, rng, per_view, absent[o])) for text, facts in view]
-        false = [(o * NUM_VIEWS + v, *made) for o, obj in enumerate(objects) for v in range(NUM_VIEWS)
-                 for _ in range(counterfactuals_per_view) if (made := counterfactual(obj, v, rng, absent[o]))]
+        false = [(o * NUM_VIEWS + v, *counterfactual(obj, v, rng, absent[o])) for o, obj in enumerate(objects)
+                 for v in range(NUM_VIEWS) for _ in range(counterfactuals_per_view)]
         vocabulary = {fact: i for i, fact in enumerate(sorted(set().union(*images, *(c[2] for c in false))))}
 
         def multi_hot(sets: list[frozenset[str]]) -> torch.Tensor:

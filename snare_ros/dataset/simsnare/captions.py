@@ -64,6 +64,11 @@ def lacks_phrase(role: str, rng: np.random.Generator) -> str:
     return pick((f"without {article(word)} {word}", f"with no {word}"), rng)
 
 
+def opening(noun_phrase: str, rng: np.random.Generator) -> str:
+    """The noun phrase with its article, after an alt-text prefix ("a render of") or none."""
+    return " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
+
+
 def caption(obj: dict, view: int, rng: np.random.Generator, absent: tuple[str, ...] = ()) -> tuple[str, frozenset[str]]:
     """One caption of this view and the facts it states (always a subset of view_facts); absent are
     parts that other objects of its category have and it lacks, which the caption may say it lacks."""
@@ -93,8 +98,7 @@ def caption(obj: dict, view: int, rng: np.random.Generator, absent: tuple[str, .
             facts.add(f"part_color:{role}:{color}")
         if counted:
             facts.add(f"count:{role}:{count}")
-    noun_phrase = " ".join(words)
-    text = " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
+    text = opening(" ".join(words), rng)
     if withs:
         text += " with " + " and ".join(withs)
     if absent and rng.random() < LACKS_RATE:
@@ -108,9 +112,9 @@ def caption(obj: dict, view: int, rng: np.random.Generator, absent: tuple[str, .
 
 
 def counterfactual(obj: dict, view: int, rng: np.random.Generator,
-                   absent: tuple[str, ...] = ()) -> tuple[str, frozenset[str]] | None:
+                   absent: tuple[str, ...] = ()) -> tuple[str, frozenset[str]]:
     """A caption of this view false of it by exactly one fact, with its facts (the false one among them, so it
-    stays true of any image that has them); None when the view offers nothing to change."""
+    stays true of any image that has them); the body's colour can always be changed."""
     attributes = obj["attributes"]
     shown = [role for role in sorted(attributes["parts"]) if view in obj["visible"].get(role, ())]
     counted = [role for role in shown if role in COUNTABLE and view in obj["countable"].get(role, ())]
@@ -125,8 +129,7 @@ def counterfactual(obj: dict, view: int, rng: np.random.Generator,
     words = [pick(COLOR_SYNONYMS[color], rng)] if kind == "colour" or rng.random() < COLOR_RATE else []
     if words:
         facts.add(f"color:{color}")
-    noun_phrase = " ".join([*words, pick(NOUNS[obj["category"]], rng)])
-    text = " ".join(filter(None, [pick(PREFIXES, rng), article(noun_phrase), noun_phrase]))
+    text = opening(" ".join([*words, pick(NOUNS[obj["category"]], rng)]), rng)
     if kind == "lacks":
         facts.add(f"lacks:{role}")
         return f"{text} {lacks_phrase(role, rng)}", frozenset(facts)
