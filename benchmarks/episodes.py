@@ -8,9 +8,11 @@ method answers the record's expression through the segmenter (never ground truth
 each vantage point is rendered and segmented once per episode and shared by every method that looks from there,
 so that methods differ only in what they choose and how they decide (paired on the same images). Methods: each
 head (zero-shot, MATCH, LaGOR) on one view and on two (the grounder's default fixed second vantage), and LaGOR
-with a random second vantage, with next-best-view and without measured size (metric_size off). Pairs: two views
-against one for each head, next-best-view against a random second view, the default with and without measured
-size; each with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
+with a random second vantage, with next-best-view, without measured size (metric_size off) and on one and two
+views from the wrist camera's own crops (the segmenter's upright_crops off: the same frames, the objects cropped as
+the rolled camera sees them). Pairs: two views against one for each head and for the wrist crops, next-best-view
+against a random second view, the default with and without measured size, upright against wrist crops; each
+with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
 --expressions metric-size each episode's expression is instead one about a clear difference (25%) in the two
 objects' true height, footprint or size ("the taller one"); drafted episodes without one are skipped. Accuracy is also
 split by the number of candidates the first view had. --baseline-checkpoint adds each head on one and two views
@@ -36,11 +38,15 @@ from tqdm import tqdm
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.metric_size import measures
 from snare_ros.models import load_grounding_model
+from snare_ros.perception import Segmenter, SegmenterConfig
 from snare_ros.referent import ReferentSelector, SelectorConfig
 from snare_ros.robots import SeenObject
 from snare_ros.robots.sim_robot import SimRobot
+from snare_ros.sim.camera import Frame
 from snare_ros.sim.tabletop import load_tabletop
 from snare_ros.sim.world import SimWorld
+
+UPRIGHT, WRIST = "upright", "wrist"  # crops as a level camera aimed at the object sees it (default), as the wrist's
 
 
 @dataclass(frozen=True)
@@ -51,6 +57,7 @@ class Method:
     policy: str
     metric_size: bool = True
     baseline: bool = False  # the head of --baseline-checkpoint
+    crops: str = UPRIGHT
 
 
 METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
@@ -61,14 +68,19 @@ METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
            Method("LaGOR, two views (default)", "lagor", 2, "fixed"),
            Method("LaGOR, random second view", "lagor", 2, "random"),
            Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"),
-           Method("LaGOR, two views, no metric size", "lagor", 2, "fixed", metric_size=False))
+           Method("LaGOR, two views, no metric size", "lagor", 2, "fixed", metric_size=False),
+           Method("LaGOR, one view, wrist crops", "lagor", 1, "fixed", crops=WRIST),
+           Method("LaGOR, two views, wrist crops", "lagor", 2, "fixed", crops=WRIST))
 PAIRS = (("zero-shot, two views", "zero-shot, one view"), ("MATCH, two views", "MATCH, one view"),
          ("LaGOR, two views (default)", "LaGOR, one view"),
          ("LaGOR, next-best-view", "LaGOR, random second view"),
-         ("LaGOR, two views (default)", "LaGOR, two views, no metric size"))
+         ("LaGOR, two views (default)", "LaGOR, two views, no metric size"),
+         ("LaGOR, two views, wrist crops", "LaGOR, one view, wrist crops"),
+         ("LaGOR, one view", "LaGOR, one view, wrist crops"),
+         ("LaGOR, two views (default)", "LaGOR, two views, wrist crops"))
 BASELINE = ", baseline checkpoint"
 BASELINE_METHODS = tuple(Method(m.name + BASELINE, m.head, m.views, m.policy, baseline=True)
-                         for m in METHODS if m.policy == "fixed" and m.metric_size)
+                         for m in METHODS if m.policy == "fixed" and m.metric_size and m.crops == UPRIGHT)
 # --expressions metric-size: what a person at the table says of two objects that differ in measured size.
 # The words are plain English size adjectives (so also the ones snare_ros.metric_size reads).
 METRIC_PHRASES = {("height", 1): ("the taller one", "the tall object", "pick the taller of the two"),
@@ -82,13 +94,17 @@ METRIC_DRAFTS = 5  # records drafted per episode asked for: about half have a cl
 
 
 class SharedViewsRobot(SimRobot):
-    """SimRobot that renders and segments each vantage once per episode and gives every later look from there the
+    """SimRobot that renders each vantage once per episode and segments that frame once per crop style
+    (segmenters: style -> Segmenter; `crops` picks the one later looks use), so every look from there sees the
     same objects (ids included); it counts the views whose number of candidates differs from the objects'."""
 
-    def __init__(self, world: SimWorld) -> None:
-        super().__init__(world)
+    def __init__(self, world: SimWorld, segmenters: dict[str, Segmenter] | None = None) -> None:
+        self.segmenters = segmenters or {UPRIGHT: Segmenter()}
+        self.crops = next(iter(self.segmenters))
+        super().__init__(world, self.segmenters[self.crops])
         self.objects = self.views = self.wrong_count = 0
-        self.seen: dict[str, list[SeenObject]] = {}
+        self.frames: dict[str, Frame] = {}
+        self.seen: dict[tuple[str, str], list[SeenObject]] = {}
         self.reachable: dict[str, bool] = {}
         self.at = self.physical = ""  # the vantage the selector asked for, the one the camera stands at
         self.rendering = self.segmentation = 0.0
@@ -97,7 +113,7 @@ class SharedViewsRobot(SimRobot):
         self.rendering += self.times.rendering
         self.segmentation += self.times.segmentation
         super().new_scene()
-        self.seen, self.reachable, self.at, self.physical = {}, {}, "", ""
+        self.frames, self.seen, self.reachable, self.at, self.physical = {}, {}, {}, "", ""
 
     def move(self, vantage: str) -> bool:
         if vantage not in self.reachable:
@@ -108,14 +124,21 @@ class SharedViewsRobot(SimRobot):
         return self.reachable[vantage]
 
     def look(self, leave_for: str | None = None) -> list[SeenObject]:
-        if self.at not in self.seen:
+        if self.at not in self.frames:
             if self.at != self.physical:
                 super().move(self.at)
                 self.physical = self.at
-            self.seen[self.at] = super().look()
-            self.views += 1
-            self.wrong_count += len(self.seen[self.at]) != self.objects
-        return self.seen[self.at]
+            tick = time.monotonic()
+            self.frames[self.at] = self.world.capture()
+            self.times.rendering += time.monotonic() - tick
+        if (self.crops, self.at) not in self.seen:
+            first = not any((style, self.at) in self.seen for style in self.segmenters)
+            self.segmenter = self.segmenters[self.crops]
+            self.seen[self.crops, self.at] = seen = self.objects_in(self.frames[self.at])
+            if first:
+                self.views += 1
+                self.wrong_count += len(seen) != self.objects
+        return self.seen[self.crops, self.at]
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -194,7 +217,8 @@ def main() -> None:
         num_views=m.views, policy=m.policy, metric_size=m.metric_size), seed=args.seed)
         for m in methods}
     world = SimWorld()
-    robot = SharedViewsRobot(world)
+    robot = SharedViewsRobot(world, {style: Segmenter(SegmenterConfig(upright_crops=style == UPRIGHT))
+                                     for style in (UPRIGHT, WRIST)})
     right = {m.name: [] for m in methods}
     views = {m.name: [] for m in methods}
     failed = {m.name: 0 for m in methods}
@@ -219,12 +243,13 @@ def main() -> None:
         robot.objects = len(record.objects)
         robot.new_scene()
         for method in methods:
+            robot.crops = method.crops
             answer = selectors[method.name].answer(expression, robot)
             right[method.name].append(is_right(answer, truth, record.objects[target]))
             views[method.name].append(len(answer.vantages))
             failed[method.name] += answer.status.value >= 2
             model_s[method.name] += answer.model_time
-        first_count.append(len(robot.seen.get("initial", [])))
+        first_count.append(len(robot.seen.get((UPRIGHT, "initial"), [])))
         done += 1
         progress.update()
     progress.close()

@@ -2,7 +2,7 @@
 half hour of benchmarks/episodes.py, and whether its second look pays.
 
     .venv/bin/python benchmarks/robot_views.py --baseline OLD.pt [--candidate NEW.pt] [--views data/robot_views_test]
-        [--dataset data/simsnare] [--fold test] [--heads match,lagor] [--draws 8] [--seed 0]
+        [--candidate-views FOLDER] [--dataset data/simsnare] [--fold test] [--heads match,lagor] [--draws 8] [--seed 0]
 
 --views is a folder of `python -m snare_ros.models.training.robot_views render --fold test` (the fold's objects
 set out on the robot's table in seeded placements, the segmenter's crop of each from every vantage). Each record
@@ -12,7 +12,9 @@ record's score is its share right over the draws, so records are the paired unit
 against one for each checkpoint (does the second look pay?), and the candidate against the baseline on one
 and on two views; each on all, visual and blind records, as benchmarks/checkpoints.py reports them (mean
 per-record difference in points, 95% interval, paired t-test, flips). The last line of stdout is the JSON of
-figures.
+figures. --candidate-views answers the candidate from other crops of the same placements (another segmenter
+setting rendered with the same --seed), so the same checkpoint twice compares two ways of cropping; records are
+kept when both folders cover them.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, required=True)
     parser.add_argument("--candidate", type=Path, default=DEFAULT_CHECKPOINT)
     parser.add_argument("--views", type=Path, default=Path("data/robot_views_test"))
+    parser.add_argument("--candidate-views", type=Path, help="crops the candidate answers from (default: --views)")
     parser.add_argument("--dataset", type=Path, default=Path("data/simsnare"))
     parser.add_argument("--fold", choices=("train", "val", "test"), default="test")
     parser.add_argument("--heads", default="match,lagor")
@@ -57,9 +60,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     start = time.monotonic()
-    views, records, heads = RobotViews.load(args.views), fold_records(args.dataset, args.fold), args.heads.split(",")
+    views = RobotViews.load(args.views)
+    candidate_views = RobotViews.load(args.candidate_views) if args.candidate_views else views
+    records = [r for r in fold_records(args.dataset, args.fold) if views.covers(r) and candidate_views.covers(r)]
+    heads = args.heads.split(",")
     visual, base = scores(args.baseline, views, records, heads, args.draws, args.seed)
-    _, cand = scores(args.candidate, views, records, heads, args.draws, args.seed)
+    _, cand = scores(args.candidate, candidate_views, records, heads, args.draws, args.seed)
     splits = {"all": np.ones_like(visual), "visual": visual, "blind": ~visual}
     comparisons = {}
     for kind in heads:
@@ -74,6 +80,7 @@ def main() -> None:
                 f"{split} {r['baseline']:.1f} -> {r['candidate']:.1f} ({r['difference']:+.2f} {r['interval']}, "
                 f"p {r['p']:.2g})" for split, r in result.items()), flush=True)
     print(json.dumps({"baseline": str(args.baseline), "candidate": str(args.candidate), "views": str(args.views),
+                      "candidate_views": str(args.candidate_views or args.views),
                       "fold": args.fold, "records": len(visual), "visual_records": int(visual.sum()),
                       "draws": args.draws, "seed": args.seed, "wall_s": round(time.monotonic() - start),
                       "seen_share": float(views.seen.mean()), "comparisons": comparisons}))

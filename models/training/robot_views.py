@@ -31,6 +31,7 @@ from torch import nn
 from tqdm import tqdm
 
 from snare_ros.dataset.snare_format import Record, load_records
+from snare_ros.perception import Segmenter, SegmenterConfig
 from snare_ros.referent import SECOND_VANTAGES
 from snare_ros.robots.sim_robot import SimRobot
 from snare_ros.sim.tabletop import load_tabletop
@@ -73,6 +74,11 @@ class RobotViews:
             raise ValueError(f"{folder}: crops {crops.shape}, seen {seen.shape} and {len(objects)} objects disagree")
         return cls(objects, crops, seen)
 
+    def covers(self, record: Record) -> bool:
+        """Whether every object of the record was seen as the grounder sees them (usable) in some placement."""
+        return all(o in self.objects and usable(self.seen[self.objects.index(o)][None]).any()
+                   for o in record.objects)
+
 
 def fold_records(dataset: Path, fold: str) -> list[Record]:
     """The fold's two-object records (the robot's table holds two)."""
@@ -92,9 +98,9 @@ def placements(objects: list[str], passes: int, seed: int) -> list[tuple[int, tu
 _worker: dict = {}  # a render process's own simulator and robot (Pool initializer)
 
 
-def _start_worker() -> None:
+def _start_worker(upright_crops: bool) -> None:
     world = SimWorld()
-    _worker.update(world=world, robot=SimRobot(world))
+    _worker.update(world=world, robot=SimRobot(world, Segmenter(SegmenterConfig(upright_crops=upright_crops))))
 
 
 def look_everywhere(job: tuple[Path, int, int, tuple[str, ...]]) -> tuple[int, tuple[str, ...], dict]:
@@ -118,14 +124,15 @@ def look_everywhere(job: tuple[Path, int, int, tuple[str, ...]]) -> tuple[int, t
     return placement, objects, crops
 
 
-def render(dataset: Path, fold: str, passes: int, seed: int, jobs: int) -> RobotViews:
-    """Every object of the fold's records in `passes` placements, from every vantage (progress bar)."""
+def render(dataset: Path, fold: str, passes: int, seed: int, jobs: int, upright_crops: bool = True) -> RobotViews:
+    """Every object of the fold's records in `passes` placements, from every vantage (progress bar); the
+    segmenter's crops upright (its default) or as the wrist camera sees them."""
     objects = sorted({o for r in fold_records(dataset, fold) for o in r.objects})
     row = {o: i for i, o in enumerate(objects)}
     crops = np.zeros((len(objects), passes, len(VANTAGES), CROP_SIZE, CROP_SIZE, 3), np.uint8)
     seen = np.zeros(crops.shape[:3], bool)
     work = [(dataset, seed, placement, pair) for placement, pair in placements(objects, passes, seed)]
-    with multiprocessing.get_context("spawn").Pool(jobs, initializer=_start_worker) as pool:
+    with multiprocessing.get_context("spawn").Pool(jobs, initializer=_start_worker, initargs=(upright_crops,)) as pool:
         for placement, _, found in tqdm(pool.imap_unordered(look_everywhere, work), total=len(work),
                                         desc=f"robot views of {fold}", unit="placement"):
             for (name, v), crop in found.items():
@@ -150,8 +157,7 @@ def usable(seen: np.ndarray | torch.Tensor) -> np.ndarray | torch.Tensor:
 def robot_fold(views: RobotViews, records: list[Record], encoder: Encoder) -> RobotFold:
     """The records whose objects were all seen as the grounder sees them (usable), their crops and texts encoded
     with the checkpoint's (frozen) encoder."""
-    kept = {o for o, ok in zip(views.objects, usable(views.seen).any(-1), strict=True) if ok}
-    records = [r for r in records if set(r.objects) <= kept]
+    records = [r for r in records if views.covers(r)]
     objects = sorted({o for r in records for o in r.objects})
     rows = [views.objects.index(o) for o in objects]
     flat = views.crops[rows].reshape(-1, *views.crops.shape[3:])
@@ -263,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     draw.add_argument("--seed", type=int, default=0)
     draw.add_argument("--jobs", type=int, default=2, help="simulator processes")
     draw.add_argument("--out", type=Path, required=True)
+    draw.add_argument("--upright-crops", action=argparse.BooleanOptionalAction, default=True,
+                      help="the segmenter's upright_crops (--no-upright-crops: as the wrist camera sees them)")
     tune = sub.add_parser("finetune", help="fine-tune a checkpoint's heads on rendered robot views")
     tune.add_argument("--views", type=Path, required=True, help="folder of `render` (train fold); VIEWS_val beside it")
     tune.add_argument("--dataset", type=Path, default=Path("data/simsnare"))
@@ -273,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     tune.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
     if args.command == "render":
-        render(args.dataset, args.fold, args.passes, args.seed, args.jobs).save(args.out)
+        render(args.dataset, args.fold, args.passes, args.seed, args.jobs, args.upright_crops).save(args.out)
         return 0
     val_folder = args.views.with_name(args.views.name + "_val")
     report = finetune_checkpoint(args.checkpoint, RobotViews.load(args.views), RobotViews.load(val_folder),

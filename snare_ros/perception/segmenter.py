@@ -14,6 +14,7 @@ from snare_ros.sim.geometry import Pose
 from .geometry import valid_depth, world_points
 from .instances import SplitConfig, split_instances
 from .table import TablePlane, fit_table_plane, with_extent
+from .upright import upright_view
 
 # Every how many pixels (in x and y) the table fit samples the depth image.
 PLANE_SAMPLE_STRIDE = 4
@@ -35,6 +36,8 @@ class SegmenterConfig:
     max_height_m: float = described(0.30, "Higher points above the table are ignored (the gripper)", 0.0, 10.0)
     table_margin_m: float = described(0.02, "How far past the visible table edge an object may stand", 0.0, 1.0)
     crop_size: int = described(DEFAULT_CROP_SIZE, "Side of the square crops, pixels", 8, 4096)
+    upright_crops: bool = described(True, "Crop each object as a level camera aimed at it would see it, as the "
+                                          "training renders are framed (false: as the wrist camera sees it)")
     split: SplitConfig = field(default_factory=SplitConfig)
 
     def __post_init__(self) -> None:
@@ -100,7 +103,7 @@ class Segmenter:
             candidate = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
         masks = (ground_truth_masks(body_ids, candidate, cfg.split.min_pixels) if body_ids is not None
                  else split_instances(candidate, depth, rgb, points, height, cfg.split))
-        detections = [self._detection(rgb, points, height, mask) for mask in masks]
+        detections = [self._detection(rgb, points, height, mask, intrinsics, camera_pose) for mask in masks]
         return ViewSegmentation([d for d in detections
                                  if d is not None and table.contains(d.anchor, cfg.table_margin_m)], table)
 
@@ -111,8 +114,8 @@ class Segmenter:
                                 cfg.max_table_tilt_deg, cfg.min_table_fraction, self.rng)
         return None if plane is None else with_extent(plane, points[grid], cfg.plane_inlier_m)
 
-    def _detection(self, rgb: np.ndarray, points: np.ndarray, heights: np.ndarray,
-                   mask: np.ndarray) -> Detection | None:
+    def _detection(self, rgb: np.ndarray, points: np.ndarray, heights: np.ndarray, mask: np.ndarray,
+                   intrinsics: np.ndarray, camera_pose: Pose) -> Detection | None:
         x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
         box = (slice(y, y + height), slice(x, x + width))
         inside = mask[box]
@@ -120,19 +123,27 @@ class Segmenter:
         object_points = points[box][inside][finite]
         if len(object_points) == 0:
             return None
-        pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
-               slice(max(0, x - CROP_PAD_PX), x + width + CROP_PAD_PX))
+        lower, upper = object_points.min(axis=0).astype(float), object_points.max(axis=0).astype(float)
         rows, cols = mask.shape
         return Detection(
             mask=mask,
             box=(x, y, width, height),
-            crop=square_crop(rgb[pad], mask[pad], self.config.crop_size),
+            crop=self._crop(rgb, mask, intrinsics, camera_pose, (lower + upper) / 2),
             centroid=object_points.mean(axis=0).astype(float),
-            lower=object_points.min(axis=0).astype(float),
-            upper=object_points.max(axis=0).astype(float),
+            lower=lower,
+            upper=upper,
             height=float(heights[box][inside][finite].max()),
             truncated=bool(x == 0 or y == 0 or x + width == cols or y + height == rows),
         )
+
+    def _crop(self, rgb: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, camera_pose: Pose,
+              centre: np.ndarray) -> np.ndarray:
+        if self.config.upright_crops:
+            rgb, mask = upright_view(rgb, mask, intrinsics, camera_pose, centre)
+        x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
+        pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
+               slice(max(0, x - CROP_PAD_PX), x + width + CROP_PAD_PX))
+        return square_crop(rgb[pad], mask[pad], self.config.crop_size)
 
 
 def check_frame(rgb: np.ndarray, depth: np.ndarray, body_ids: np.ndarray | None = None) -> None:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 from snare_ros.perception import ObjectTracker, Segmenter
 from snare_ros.robots import SeenObject
+from snare_ros.sim.camera import Frame
 from snare_ros.sim.panda import UnreachableError
 from snare_ros.sim.world import SimWorld
 from snare_ros.timing import Timings
@@ -62,6 +63,10 @@ class SimRobot:
         tick = time.monotonic()
         frame = self.world.capture()
         self.times.rendering += time.monotonic() - tick
+        return self.objects_in(frame)
+
+    def objects_in(self, frame: Frame) -> list[SeenObject]:
+        """The segmenter's objects of a captured frame, with the ids the tracker gives them."""
         tick = time.monotonic()
         view = self.segmenter.segment(frame.rgb, frame.depth, self.world.config.camera.matrix, frame.camera_pose)
         ids = self.tracker.assign([d.anchor for d in view.detections])
