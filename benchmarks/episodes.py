@@ -9,9 +9,9 @@ each vantage point is rendered and segmented once per episode and shared by ever
 so that methods differ only in what they choose and how they decide (paired on the same images). Methods: each
 head (zero-shot, MATCH, LaGOR) on one view and on two (the grounder's default fixed second vantage), and LaGOR
 with a random second vantage, with next-best-view, without measured size (metric_size off) and on one and two
-views from the wrist camera's own crops (the segmenter's upright_crops off: the same frames, the objects cropped as
-the rolled camera sees them). Pairs: two views against one for each head and for the wrist crops, next-best-view
-against a random second view, the default with and without measured size, upright against wrist crops; each
+views of upright crops (the segmenter's upright_crops on: the same frames, each object cropped as a level camera
+aimed at it would see it). Pairs: two views against one for each head and for upright crops, next-best-view
+against a random second view, the default with and without measured size, upright against the camera's crops; each
 with the paired difference (95% interval), the flips both ways and an exact McNemar test. With
 --expressions metric-size each episode's expression is instead one about a clear difference (25%) in the two
 objects' true height, footprint or size ("the taller one"); drafted episodes without one are skipped. Accuracy is also
@@ -46,7 +46,7 @@ from snare_ros.sim.camera import Frame
 from snare_ros.sim.tabletop import load_tabletop
 from snare_ros.sim.world import SimWorld
 
-UPRIGHT, WRIST = "upright", "wrist"  # crops as a level camera aimed at the object sees it (default), as the wrist's
+CAMERA, UPRIGHT = "camera", "upright"  # crops as the camera sees the object (default), as a level camera aimed at it
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Method:
     policy: str
     metric_size: bool = True
     baseline: bool = False  # the head of --baseline-checkpoint
-    crops: str = UPRIGHT
+    crops: str = CAMERA
 
 
 METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
@@ -69,18 +69,18 @@ METHODS = (Method("zero-shot, one view", "zero-shot", 1, "fixed"),
            Method("LaGOR, random second view", "lagor", 2, "random"),
            Method("LaGOR, next-best-view", "lagor", 2, "next-best-view"),
            Method("LaGOR, two views, no metric size", "lagor", 2, "fixed", metric_size=False),
-           Method("LaGOR, one view, wrist crops", "lagor", 1, "fixed", crops=WRIST),
-           Method("LaGOR, two views, wrist crops", "lagor", 2, "fixed", crops=WRIST))
+           Method("LaGOR, one view, upright crops", "lagor", 1, "fixed", crops=UPRIGHT),
+           Method("LaGOR, two views, upright crops", "lagor", 2, "fixed", crops=UPRIGHT))
 PAIRS = (("zero-shot, two views", "zero-shot, one view"), ("MATCH, two views", "MATCH, one view"),
          ("LaGOR, two views (default)", "LaGOR, one view"),
          ("LaGOR, next-best-view", "LaGOR, random second view"),
          ("LaGOR, two views (default)", "LaGOR, two views, no metric size"),
-         ("LaGOR, two views, wrist crops", "LaGOR, one view, wrist crops"),
-         ("LaGOR, one view", "LaGOR, one view, wrist crops"),
-         ("LaGOR, two views (default)", "LaGOR, two views, wrist crops"))
+         ("LaGOR, two views, upright crops", "LaGOR, one view, upright crops"),
+         ("LaGOR, one view, upright crops", "LaGOR, one view"),
+         ("LaGOR, two views, upright crops", "LaGOR, two views (default)"))
 BASELINE = ", baseline checkpoint"
 BASELINE_METHODS = tuple(Method(m.name + BASELINE, m.head, m.views, m.policy, baseline=True)
-                         for m in METHODS if m.policy == "fixed" and m.metric_size and m.crops == UPRIGHT)
+                         for m in METHODS if m.policy == "fixed" and m.metric_size and m.crops == CAMERA)
 # --expressions metric-size: what a person at the table says of two objects that differ in measured size.
 # The words are plain English size adjectives (so also the ones snare_ros.metric_size reads).
 METRIC_PHRASES = {("height", 1): ("the taller one", "the tall object", "pick the taller of the two"),
@@ -99,7 +99,7 @@ class SharedViewsRobot(SimRobot):
     same objects (ids included); it counts the views whose number of candidates differs from the objects'."""
 
     def __init__(self, world: SimWorld, segmenters: dict[str, Segmenter] | None = None) -> None:
-        self.segmenters = segmenters or {UPRIGHT: Segmenter()}
+        self.segmenters = segmenters or {CAMERA: Segmenter()}
         self.crops = next(iter(self.segmenters))
         super().__init__(world, self.segmenters[self.crops])
         self.objects = self.views = self.wrong_count = 0
@@ -217,8 +217,7 @@ def main() -> None:
         num_views=m.views, policy=m.policy, metric_size=m.metric_size), seed=args.seed)
         for m in methods}
     world = SimWorld()
-    robot = SharedViewsRobot(world, {style: Segmenter(SegmenterConfig(upright_crops=style == UPRIGHT))
-                                     for style in (UPRIGHT, WRIST)})
+    robot = SharedViewsRobot(world, {CAMERA: Segmenter(), UPRIGHT: Segmenter(SegmenterConfig(upright_crops=True))})
     right = {m.name: [] for m in methods}
     views = {m.name: [] for m in methods}
     failed = {m.name: 0 for m in methods}
@@ -249,7 +248,7 @@ def main() -> None:
             views[method.name].append(len(answer.vantages))
             failed[method.name] += answer.status.value >= 2
             model_s[method.name] += answer.model_time
-        first_count.append(len(robot.seen.get((UPRIGHT, "initial"), [])))
+        first_count.append(len(robot.seen.get((CAMERA, "initial"), [])))
         done += 1
         progress.update()
     progress.close()

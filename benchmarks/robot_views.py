@@ -14,7 +14,10 @@ and on two views; each on all, visual and blind records, as benchmarks/checkpoin
 per-record difference in points, 95% interval, paired t-test, flips). The last line of stdout is the JSON of
 figures. --candidate-views answers the candidate from other crops of the same placements (another segmenter
 setting rendered with the same --seed), so the same checkpoint twice compares two ways of cropping; records are
-kept when both folders cover them.
+kept when both folders cover them. The intervals and p-values treat records as independent, but the records share
+the few placements a folder holds (two per object by default): they say what holds for those placements. A second
+`render --seed` of both folders shows how far another set of placements moves a difference (on the medium test
+fold by up to 4.6 points, README).
 """
 
 from __future__ import annotations

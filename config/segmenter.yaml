@@ -17,7 +17,7 @@
     max_height_m: 0.3  # Higher points above the table are ignored (the gripper) ([0, 10])
     table_margin_m: 0.02  # How far past the visible table edge an object may stand ([0, 1])
     crop_size: 224  # Side of the square crops, pixels ([8, 4096])
-    upright_crops: true  # Crop each object as a level camera aimed at it would see it, as the training renders are framed (false: as the wrist camera sees it)
+    upright_crops: false  # Crop each object as a level camera at the camera's position aimed at it would see it, as the training renders frame objects (false: as the camera sees it; on the simulated Panda upright crops measured no gain)
     depth_jump_m: 0.01  # A depth step above this (plus depth_jump_ratio * depth) separates objects ([0, 1])
     depth_jump_ratio: 0.02  # Depth-proportional part of the depth step that separates objects ([0, 1])
     chroma_jump: 0.06  # A chromaticity (r, g, b over r + g + b) step above this separates objects (1.0: never) ([0, 1])

@@ -124,9 +124,9 @@ def look_everywhere(job: tuple[Path, int, int, tuple[str, ...]]) -> tuple[int, t
     return placement, objects, crops
 
 
-def render(dataset: Path, fold: str, passes: int, seed: int, jobs: int, upright_crops: bool = True) -> RobotViews:
+def render(dataset: Path, fold: str, passes: int, seed: int, jobs: int, upright_crops: bool = False) -> RobotViews:
     """Every object of the fold's records in `passes` placements, from every vantage (progress bar); the
-    segmenter's crops upright (its default) or as the wrist camera sees them."""
+    segmenter's crops as the wrist camera sees them (its default) or upright."""
     objects = sorted({o for r in fold_records(dataset, fold) for o in r.objects})
     row = {o: i for i, o in enumerate(objects)}
     crops = np.zeros((len(objects), passes, len(VANTAGES), CROP_SIZE, CROP_SIZE, 3), np.uint8)
@@ -269,8 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     draw.add_argument("--seed", type=int, default=0)
     draw.add_argument("--jobs", type=int, default=2, help="simulator processes")
     draw.add_argument("--out", type=Path, required=True)
-    draw.add_argument("--upright-crops", action=argparse.BooleanOptionalAction, default=True,
-                      help="the segmenter's upright_crops (--no-upright-crops: as the wrist camera sees them)")
+    draw.add_argument("--upright-crops", action=argparse.BooleanOptionalAction, default=False,
+                      help="the segmenter's upright_crops (default: off, as the wrist camera sees them)")
     tune = sub.add_parser("finetune", help="fine-tune a checkpoint's heads on rendered robot views")
     tune.add_argument("--views", type=Path, required=True, help="folder of `render` (train fold); VIEWS_val beside it")
     tune.add_argument("--dataset", type=Path, default=Path("data/simsnare"))

@@ -36,8 +36,9 @@ class SegmenterConfig:
     max_height_m: float = described(0.30, "Higher points above the table are ignored (the gripper)", 0.0, 10.0)
     table_margin_m: float = described(0.02, "How far past the visible table edge an object may stand", 0.0, 1.0)
     crop_size: int = described(DEFAULT_CROP_SIZE, "Side of the square crops, pixels", 8, 4096)
-    upright_crops: bool = described(True, "Crop each object as a level camera aimed at it would see it, as the "
-                                          "training renders are framed (false: as the wrist camera sees it)")
+    upright_crops: bool = described(False, "Crop each object as a level camera at the camera's position aimed at "
+                                           "it would see it, as the training renders frame objects (false: as the "
+                                           "camera sees it; on the simulated Panda upright crops measured no gain)")
     split: SplitConfig = field(default_factory=SplitConfig)
 
     def __post_init__(self) -> None:
