@@ -1,10 +1,11 @@
 """Views turned upright: the camera rotated about its own centre to look at an object with the world's up as up.
 
-SimSNARE's renders, which the encoder and the heads are trained on, aim a level camera (its up is the world's
-up) at the object. The wrist camera rolls and points with the arm, so in its crops a bookshelf leans by tens of
-degrees and sits off the optical axis, where perspective skews it. Turning a camera about its centre moves no
-point of the scene against another, so the view it would have seen is a homography of the image it saw:
-u' ~ K R_v^T R_c K^-1 u, with R_c the camera's orientation and R_v the level one aimed at the object.
+SimSNARE's renders, which the encoder and the heads are trained on, come from a level camera (its up is the
+world's up) aimed near the object. A wrist camera may roll with the arm, and an object off its axis leans in its
+image (on the simulated Panda the camera is nearly level and the lean is that perspective). Turning a camera
+about its centre moves no point of the scene against another, so the view it would have seen is a homography of
+the image it saw: u' ~ K R_v^T R_c K^-1 u, with R_c the camera's orientation and R_v the level one aimed at the
+object. Off by default (SegmenterConfig.upright_crops): on the simulated Panda it measured no gain (README).
 """
 
 from __future__ import annotations
