@@ -128,9 +128,7 @@ class SharedViewsRobot(SimRobot):
             if self.at != self.physical:
                 super().move(self.at)
                 self.physical = self.at
-            tick = time.monotonic()
-            self.frames[self.at] = self.world.capture()
-            self.times.rendering += time.monotonic() - tick
+            self.frames[self.at] = self.capture()
         if (self.crops, self.at) not in self.seen:
             first = not any((style, self.at) in self.seen for style in self.segmenters)
             self.segmenter = self.segmenters[self.crops]

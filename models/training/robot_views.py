@@ -22,6 +22,7 @@ import multiprocessing
 import random
 import sys
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -74,10 +75,13 @@ class RobotViews:
             raise ValueError(f"{folder}: crops {crops.shape}, seen {seen.shape} and {len(objects)} objects disagree")
         return cls(objects, crops, seen)
 
+    @cached_property
+    def usable_objects(self) -> frozenset[str]:
+        """The objects seen as the grounder sees them (usable) in some placement."""
+        return frozenset(o for o, ok in zip(self.objects, usable(self.seen).any(-1), strict=True) if ok)
+
     def covers(self, record: Record) -> bool:
-        """Whether every object of the record was seen as the grounder sees them (usable) in some placement."""
-        return all(o in self.objects and usable(self.seen[self.objects.index(o)][None]).any()
-                   for o in record.objects)
+        return set(record.objects) <= self.usable_objects
 
 
 def fold_records(dataset: Path, fold: str) -> list[Record]:

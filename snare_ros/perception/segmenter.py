@@ -129,7 +129,7 @@ class Segmenter:
         return Detection(
             mask=mask,
             box=(x, y, width, height),
-            crop=self._crop(rgb, mask, intrinsics, camera_pose, (lower + upper) / 2),
+            crop=self._crop(rgb, mask, (x, y, width, height), intrinsics, camera_pose, (lower + upper) / 2),
             centroid=object_points.mean(axis=0).astype(float),
             lower=lower,
             upper=upper,
@@ -137,11 +137,13 @@ class Segmenter:
             truncated=bool(x == 0 or y == 0 or x + width == cols or y + height == rows),
         )
 
-    def _crop(self, rgb: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, camera_pose: Pose,
-              centre: np.ndarray) -> np.ndarray:
+    def _crop(self, rgb: np.ndarray, mask: np.ndarray, box: tuple[int, int, int, int], intrinsics: np.ndarray,
+              camera_pose: Pose, centre: np.ndarray) -> np.ndarray:
+        """The square crop of the object under mask, whose box is (x, y, width, height)."""
         if self.config.upright_crops:
             rgb, mask = upright_view(rgb, mask, intrinsics, camera_pose, centre)
-        x, y, width, height = cv2.boundingRect(mask.astype(np.uint8))
+            box = cv2.boundingRect(mask.astype(np.uint8))
+        x, y, width, height = box
         pad = (slice(max(0, y - CROP_PAD_PX), y + height + CROP_PAD_PX),
                slice(max(0, x - CROP_PAD_PX), x + width + CROP_PAD_PX))
         return square_crop(rgb[pad], mask[pad], self.config.crop_size)

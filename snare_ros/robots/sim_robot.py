@@ -60,10 +60,14 @@ class SimRobot:
 
     def look(self, leave_for: str | None = None) -> list[SeenObject]:
         """One thing at a time in one process: the move to leave_for waits for move()."""
+        return self.objects_in(self.capture())
+
+    def capture(self) -> Frame:
+        """A frame from where the camera stands, its render time counted."""
         tick = time.monotonic()
         frame = self.world.capture()
         self.times.rendering += time.monotonic() - tick
-        return self.objects_in(frame)
+        return frame
 
     def objects_in(self, frame: Frame) -> list[SeenObject]:
         """The segmenter's objects of a captured frame, with the ids the tracker gives them."""
