@@ -125,21 +125,35 @@ def colour_histograms(images: torch.Tensor, levels: int = COLOUR_LEVELS) -> torc
 
 class SmallImageNet(nn.Module):
     """Four conv blocks halve the resolution each; a spatial (not pooled) read-out keeps the view, and
-    the crop's colour histograms join it before the last layer."""
+    the crop's colour histograms join it before the last layer. With pooled, each channel's maximum over
+    the last two blocks' maps joins it too: whether a part is anywhere in the crop, wherever this
+    category puts it (the spatial read-out ties a part to the places the train categories put it)."""
 
-    def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128)):
+    def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128), pooled: bool = False):
         super().__init__()
         layers: list[nn.Module] = []
         for n_in, n_out in zip((3, *widths[:-1]), widths, strict=True):
             layers += conv_block(n_in, n_out)
         side = resolution // 2 ** len(widths)
+        self.pooled = pooled
+        block = len(conv_block(1, 1))
+        self.block_ends = (len(layers) - block, len(layers))  # where conv's third and fourth blocks end
         self.conv = nn.Sequential(*layers, nn.Conv2d(widths[-1], 64, 1), nn.ReLU(), nn.Flatten())
-        self.readout = nn.Linear(64 * side * side + HISTOGRAM_DIM, FEATURE_DIM)
+        pooled_dim = sum(widths[-2:]) if pooled else 0
+        self.readout = nn.Linear(64 * side * side + pooled_dim + HISTOGRAM_DIM, FEATURE_DIM)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B, H, W, 3] -> [B, 512]."""
-        x = images.permute(0, 3, 1, 2).float() / 255.0
-        return self.readout(torch.cat([self.conv((x - 0.5) / 0.25), colour_histograms(images)], dim=1))
+        x = (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
+        parts = [self.conv(x)] if not self.pooled else self.pooled_maps(x)
+        return self.readout(torch.cat([*parts, colour_histograms(images)], dim=1))
+
+    def pooled_maps(self, x: torch.Tensor) -> list[torch.Tensor]:
+        """The spatial read-out and the channel maxima of the last two blocks (the same modules as conv)."""
+        third_end, fourth_end = self.block_ends
+        third = self.conv[:third_end](x)
+        fourth = self.conv[third_end:fourth_end](third)
+        return [self.conv[fourth_end:](fourth), third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))]
 
 
 class MiniLMCNNEncoder(nn.Module):
@@ -147,14 +161,22 @@ class MiniLMCNNEncoder(nn.Module):
 
     kind = "minilm-cnn"
 
-    def __init__(self, resolution: int = 64):
+    def __init__(self, resolution: int = 64, pooled: bool = False):
         super().__init__()
         self.resolution = resolution
         self.text_projection = mlp([MINILM_DIM, FEATURE_DIM, FEATURE_DIM], dropout=0.0)
-        self.image_net = SmallImageNet(resolution)
+        self.image_net = SmallImageNet(resolution, pooled=pooled)
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> MiniLMCNNEncoder:
+        """The module a spec() describes (checkpoints from before pooled was an option have none: off)."""
+        pooled = spec.get("pooled", False)
+        if not isinstance(pooled, bool):
+            raise ValueError(f"pooled must be true or false, got {pooled!r}")
+        return cls(int(spec["resolution"]), pooled)
 
     def spec(self) -> dict:
-        return {"kind": self.kind, "resolution": self.resolution}
+        return {"kind": self.kind, "resolution": self.resolution, **({"pooled": True} if self.image_net.pooled else {})}
 
     @property
     def tokenizer(self):

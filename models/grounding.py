@@ -87,7 +87,7 @@ def build_encoder(spec: dict, path: Path) -> Encoder | MiniLMCNNEncoder:
     kind = spec.get("kind")
     try:
         if kind == MiniLMCNNEncoder.kind:
-            return MiniLMCNNEncoder(int(spec["resolution"]))
+            return MiniLMCNNEncoder.from_spec(spec)
         if kind == ClipEncoder.kind:
             return ClipEncoder(spec["path"])
     except (KeyError, TypeError, ValueError) as err:

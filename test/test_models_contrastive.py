@@ -152,3 +152,13 @@ def test_pre_training_with_counterfactuals_learns_otherwise_and_as_before_withou
                                                                 counterfactuals_per_view=n), progress=False)
                .image_net.readout.weight for n in (0, 1, 0)]
     assert not torch.equal(weights[0], weights[1]) and torch.equal(weights[0], weights[2])
+
+
+def test_pre_training_a_pooled_image_net_gives_an_encoder_that_says_so():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    images = np.random.default_rng(1).integers(0, 255, (2, NUM_VIEWS, 16, 16, 3), dtype=np.uint8)
+    plain, pooled = (train_encoder(objects, images, ContrastiveConfig(epochs=1, batch_size=4, resolution=16,
+                                                                      pooled=p), progress=False) for p in (False, True))
+    assert pooled.spec() == {**plain.spec(), "pooled": True}
+    assert pooled.image_net.readout.in_features == plain.image_net.readout.in_features + 64 + 128
+    assert np.isfinite(pooled.encode_images(list(images[0]))).all()

@@ -34,6 +34,7 @@ class ContrastiveConfig:
     lr: float = 1e-3
     weight_decay: float = 1e-4
     resolution: int = 64
+    pooled: bool = False  # the encoder spec's: SmallImageNet's channel maxima beside its spatial read-out
     max_shift: int = 3
     captions_per_view: int = 3
     # Weight of a linear read-out of each view's part facts (part:<role>, lacks:<role>) from its image feature:
@@ -179,7 +180,7 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     categories = sorted({obj["category"] for obj in objects})
     category_of = torch.tensor([categories.index(obj["category"]) for obj in objects])
     flat_images = torch.from_numpy(images).flatten(0, 1)
-    encoder = MiniLMCNNEncoder(config.resolution)
+    encoder = MiniLMCNNEncoder(config.resolution, config.pooled)
     scale = torch.nn.Parameter(torch.tensor(float(np.log(1 / 0.07))))
     part_columns = captions.part_columns()
     part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns)) if config.part_loss_weight else None

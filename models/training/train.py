@@ -101,7 +101,8 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     encoder_file = out_dir / "encoder.pt"
     cache_dir = Path(data_config.get("cache_dir", "data/cache"))
     if "encoder" in stages or not encoder_file.is_file():
-        contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"]})
+        contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"],
+                                           "pooled": spec.get("pooled", False)})
         objects, images = pretraining_views(data_config, contrastive.resolution, cache_dir)
         encoder = train_encoder(objects, images, contrastive, seed=int(config.get("encoder_seed", 0)),
                                 progress=progress)
@@ -112,7 +113,7 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     if meta.get("dataset_version") != version:
         raise ValueError(f"{encoder_file} was pre-trained on SimSNARE version {meta.get('dataset_version')}, the data "
                          f"is version {version}: run the encoder stage again")
-    encoder = MiniLMCNNEncoder(int(meta["encoder"]["resolution"]))
+    encoder = MiniLMCNNEncoder.from_spec(meta["encoder"])
     load_module_weights(encoder_file, encoder, "encoder", tensors)
     data = extract_features(encoder, folds, Path(data_config["views"]), Path(data_config["features_dir"]),
                             cache_dir, progress, version)
