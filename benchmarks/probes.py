@@ -229,7 +229,8 @@ def view_tasks(train: list[dict], test: list[dict], minimum: int) -> list[ViewTa
 
 
 def cnn_features(net: SmallImageNet, images: torch.Tensor) -> tuple[Features, Features]:
-    """(the read-out's input: conv features and colour histograms [N, 2104], its output [N, 512]) in one pass."""
+    """(the read-out's input: conv features, channel maxima if pooled, and colour histograms [N, 2104 or 2296],
+    its output [N, 512]) in one pass."""
     captured: list[torch.Tensor] = []
     hook = net.readout.register_forward_hook(lambda module, inputs, output: captured.append(inputs[0]))
     try:
@@ -286,7 +287,7 @@ def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, F
     side = images.shape[1] // PIXEL_SIDE
     pixels = images.reshape(len(images), PIXEL_SIDE, side, PIXEL_SIDE, side, 3).mean((2, 4)) / 255.0
     torch.manual_seed(0)
-    _, random_cnn = cnn_features(SmallImageNet(encoder.resolution).eval(), flat)
+    _, random_cnn = cnn_features(SmallImageNet(encoder.resolution, pooled=encoder.image_net.pooled).eval(), flat)
     before, projected = cnn_features(encoder.image_net.eval(), flat)
     return {f"colours {encoder.resolution}px": np.stack([colour_histogram(image) for image in images]),
             f"pixels {PIXEL_SIDE}px": pixels.reshape(len(images), -1).astype(np.float32),
