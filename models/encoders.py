@@ -132,28 +132,29 @@ class SmallImageNet(nn.Module):
     def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128), pooled: bool = False):
         super().__init__()
         layers: list[nn.Module] = []
+        block_ends: list[int] = []
         for n_in, n_out in zip((3, *widths[:-1]), widths, strict=True):
             layers += conv_block(n_in, n_out)
+            block_ends.append(len(layers))
         side = resolution // 2 ** len(widths)
         self.pooled = pooled
-        block = len(conv_block(1, 1))
-        self.block_ends = (len(layers) - block, len(layers))  # where conv's third and fourth blocks end
+        self.block_ends = tuple(block_ends[-2:])  # where conv's last two blocks end
         self.conv = nn.Sequential(*layers, nn.Conv2d(widths[-1], 64, 1), nn.ReLU(), nn.Flatten())
         pooled_dim = sum(widths[-2:]) if pooled else 0
         self.readout = nn.Linear(64 * side * side + pooled_dim + HISTOGRAM_DIM, FEATURE_DIM)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B, H, W, 3] -> [B, 512]."""
-        x = (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
-        parts = [self.conv(x)] if not self.pooled else self.pooled_maps(x)
-        return self.readout(torch.cat([*parts, colour_histograms(images)], dim=1))
+        return self.readout(torch.cat([*self.conv_features(images), colour_histograms(images)], dim=1))
 
-    def pooled_maps(self, x: torch.Tensor) -> list[torch.Tensor]:
-        """The spatial read-out and the channel maxima of the last two blocks (the same modules as conv)."""
+    def conv_features(self, images: torch.Tensor) -> list[torch.Tensor]:
+        """uint8 [B, H, W, 3] -> the flattened map and, if pooled, the channel maxima of the last two blocks."""
+        x = (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
         third_end, fourth_end = self.block_ends
         third = self.conv[:third_end](x)
         fourth = self.conv[third_end:fourth_end](third)
-        return [self.conv[fourth_end:](fourth), third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))]
+        spatial = self.conv[fourth_end:](fourth)
+        return [spatial, third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))] if self.pooled else [spatial]
 
 
 class MiniLMCNNEncoder(nn.Module):

@@ -26,16 +26,11 @@ def test_channel_maxima_do_not_move_with_the_part_while_the_spatial_read_out_doe
     with torch.no_grad():
         # 32 px apart (two strides of the fourth block), both far enough from the borders that the padding is
         # outside every receptive field that reaches the loop
-        here = net.pooled_maps(net_input(crop_with_handle(40, 40)))
-        there = net.pooled_maps(net_input(crop_with_handle(72, 72)))
+        here = net.conv_features(crop_with_handle(40, 40))
+        there = net.conv_features(crop_with_handle(72, 72))
     assert not torch.allclose(here[0], there[0], atol=1e-3)
     for moved, still in zip(here[1:], there[1:], strict=True):
         assert torch.allclose(moved, still, atol=1e-5)
-
-
-def net_input(images: torch.Tensor) -> torch.Tensor:
-    """What forward gives the convolutions."""
-    return (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
 
 
 def test_pooled_adds_only_the_read_out_inputs_and_keeps_the_unpooled_weights_names():
