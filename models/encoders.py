@@ -127,9 +127,13 @@ class SmallImageNet(nn.Module):
     """Four conv blocks halve the resolution each; a spatial (not pooled) read-out keeps the view, and
     the crop's colour histograms join it before the last layer. With pooled, each channel's maximum over
     the last two blocks' maps joins it too: whether a part is anywhere in the crop, wherever this
-    category puts it (the spatial read-out ties a part to the places the train categories put it)."""
+    category puts it (the spatial read-out ties a part to the places the train categories put it). With
+    part_roles, a 1x1 convolution of the third block's map says which of them covers each cell (0 no
+    object, 1 an unnamed part such as a body, 2 + i part_roles[i]; pre-training fits it to the rendered
+    segmentation) and each role's largest share joins the read-out: a part detector shared by every category."""
 
-    def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128), pooled: bool = False):
+    def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128), pooled: bool = False,
+                 part_roles: tuple[str, ...] = ()):
         super().__init__()
         layers: list[nn.Module] = []
         block_ends: list[int] = []
@@ -138,23 +142,38 @@ class SmallImageNet(nn.Module):
             block_ends.append(len(layers))
         side = resolution // 2 ** len(widths)
         self.pooled = pooled
+        self.part_roles = tuple(part_roles)
         self.block_ends = tuple(block_ends[-2:])  # where conv's last two blocks end
         self.conv = nn.Sequential(*layers, nn.Conv2d(widths[-1], 64, 1), nn.ReLU(), nn.Flatten())
-        pooled_dim = sum(widths[-2:]) if pooled else 0
+        self.part_map = nn.Conv2d(widths[-2], 2 + len(part_roles), 1) if part_roles else None
+        pooled_dim = (sum(widths[-2:]) if pooled else 0) + (2 + len(part_roles) if part_roles else 0)
         self.readout = nn.Linear(64 * side * side + pooled_dim + HISTOGRAM_DIM, FEATURE_DIM)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B, H, W, 3] -> [B, 512]."""
-        return self.readout(torch.cat([*self.conv_features(images), colour_histograms(images)], dim=1))
+        return self.features_and_part_map(images)[0]
 
-    def conv_features(self, images: torch.Tensor) -> list[torch.Tensor]:
-        """uint8 [B, H, W, 3] -> the flattened map and, if pooled, the channel maxima of the last two blocks."""
+    def features_and_part_map(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """uint8 [B, H, W, 3] -> the [B, 512] features and, with part_roles, the part map's logits
+        [B, 2 + roles, H/8, W/8] that pre-training fits to the segmentation."""
+        inputs, part_logits = self.conv_features(images)
+        return self.readout(torch.cat([*inputs, colour_histograms(images)], dim=1)), part_logits
+
+    def conv_features(self, images: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor | None]:
+        """uint8 [B, H, W, 3] -> the read-out's inputs from the conv (the flattened map; if pooled the
+        channel maxima of the last two blocks; with part_roles each class's largest share of a cell) and
+        the part map's logits."""
         x = (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
         third_end, fourth_end = self.block_ends
         third = self.conv[:third_end](x)
         fourth = self.conv[third_end:fourth_end](third)
-        spatial = self.conv[fourth_end:](fourth)
-        return [spatial, third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))] if self.pooled else [spatial]
+        inputs = [self.conv[fourth_end:](fourth)]
+        if self.pooled:
+            inputs += [third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))]
+        part_logits = self.part_map(third) if self.part_map is not None else None
+        if part_logits is not None:
+            inputs.append(part_logits.softmax(dim=1).amax(dim=(2, 3)))
+        return inputs, part_logits
 
 
 class MiniLMCNNEncoder(nn.Module):
@@ -162,22 +181,27 @@ class MiniLMCNNEncoder(nn.Module):
 
     kind = "minilm-cnn"
 
-    def __init__(self, resolution: int = 64, pooled: bool = False):
+    def __init__(self, resolution: int = 64, pooled: bool = False, part_roles: tuple[str, ...] = ()):
         super().__init__()
         self.resolution = resolution
         self.text_projection = mlp([MINILM_DIM, FEATURE_DIM, FEATURE_DIM], dropout=0.0)
-        self.image_net = SmallImageNet(resolution, pooled=pooled)
+        self.image_net = SmallImageNet(resolution, pooled=pooled, part_roles=part_roles)
 
     @classmethod
     def from_spec(cls, spec: dict) -> MiniLMCNNEncoder:
-        """The module a spec() describes (checkpoints from before pooled was an option have none: off)."""
-        pooled = spec.get("pooled", False)
+        """The module a spec() describes (checkpoints from before pooled and part_roles were options have
+        neither: off)."""
+        pooled, part_roles = spec.get("pooled", False), spec.get("part_roles", [])
         if not isinstance(pooled, bool):
             raise ValueError(f"pooled must be true or false, got {pooled!r}")
-        return cls(int(spec["resolution"]), pooled)
+        if not isinstance(part_roles, list) or not all(isinstance(r, str) for r in part_roles):
+            raise ValueError(f"part_roles must be a list of role names, got {part_roles!r}")
+        return cls(int(spec["resolution"]), pooled, tuple(part_roles))
 
     def spec(self) -> dict:
-        return {"kind": self.kind, "resolution": self.resolution, **({"pooled": True} if self.image_net.pooled else {})}
+        net = self.image_net
+        return {"kind": self.kind, "resolution": self.resolution, **({"pooled": True} if net.pooled else {}),
+                **({"part_roles": list(net.part_roles)} if net.part_roles else {})}
 
     @property
     def tokenizer(self):

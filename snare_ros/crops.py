@@ -29,19 +29,28 @@ def kept_pixels(mask: np.ndarray, dilate_px: int = DILATE_PX) -> np.ndarray:
 def square_crop(rgb: np.ndarray, mask: np.ndarray, size: int = DEFAULT_CROP_SIZE,
                 dilate_px: int = DILATE_PX) -> np.ndarray:
     """Masked square crop (size x size x 3, uint8) of the object under mask; grey where not object."""
-    if rgb.shape[:2] != mask.shape[:2]:
-        raise ValueError(f"image {rgb.shape[:2]} and mask {mask.shape[:2]} differ in size")
-    on = kept_pixels(mask, dilate_px)
-    out = np.empty((size, size, 3), np.uint8)
-    out[:] = BACKGROUND_RGB
+    canvas = square_canvas(rgb[..., :3], kept_pixels(mask, dilate_px), np.array(BACKGROUND_RGB, np.uint8))
+    return cv2.resize(canvas, (size, size), interpolation=cv2.INTER_AREA)
+
+
+def square_labels(labels: np.ndarray, mask: np.ndarray, size: int = DEFAULT_CROP_SIZE) -> np.ndarray:
+    """labels (uint8 per pixel) where square_crop puts the pixels under mask, 0 elsewhere: a crop's
+    per-pixel annotation (nearest neighbour, so no label is blended with another)."""
+    canvas = square_canvas(labels, kept_pixels(mask), np.uint8(0))
+    return cv2.resize(canvas, (size, size), interpolation=cv2.INTER_NEAREST)
+
+
+def square_canvas(image: np.ndarray, on: np.ndarray, fill: np.ndarray) -> np.ndarray:
+    """The pixels of image under on, centred in a square with MARGIN around their box, fill elsewhere."""
+    if image.shape[:2] != on.shape[:2]:
+        raise ValueError(f"image {image.shape[:2]} and mask {on.shape[:2]} differ in size")
     if not on.any():
-        return out
+        return np.full((1, 1, *image.shape[2:]), fill, image.dtype)
     ys, xs = np.nonzero(on)
     y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
     side = int(np.ceil(max(y1 - y0, x1 - x0) * (1 + 2 * MARGIN)))
-    canvas = np.empty((side, side, 3), np.uint8)
-    canvas[:] = BACKGROUND_RGB
+    canvas = np.full((side, side, *image.shape[2:]), fill, image.dtype)
     oy, ox = (side - (y1 - y0)) // 2, (side - (x1 - x0)) // 2
-    patch = np.where(on[y0:y1, x0:x1, None], rgb[y0:y1, x0:x1, :3], np.array(BACKGROUND_RGB, np.uint8))
-    canvas[oy:oy + y1 - y0, ox:ox + x1 - x0] = patch
-    return cv2.resize(canvas, (size, size), interpolation=cv2.INTER_AREA)
+    inside = on[y0:y1, x0:x1].reshape(y1 - y0, x1 - x0, *([1] * (image.ndim - 2)))
+    canvas[oy:oy + y1 - y0, ox:ox + x1 - x0] = np.where(inside, image[y0:y1, x0:x1], fill)
+    return canvas

@@ -16,6 +16,8 @@ from snare_ros.models.training.contrastive import (
     ContrastiveConfig,
     batch_images,
     contrastive_loss,
+    part_classes,
+    part_map_loss,
     train_encoder,
     true_of,
 )
@@ -85,7 +87,7 @@ def test_pre_training_sees_the_train_fold_and_every_object_of_a_caption_pool(tmp
     dataset = write_source(tmp_path / "dataset", {o: {**mug("red", [0]), "fold": f} for o, f in folds.items()})
     pool = write_source(tmp_path / "pool", {f"pool_{f}": {**mug("blue", [1]), "fold": f} for f in folds.values()})
     config = {**dataset, "caption_pools": [pool]}
-    objects, images = pretraining_views(config, 8, None)
+    objects, images, _ = pretraining_views(config, 8, None)
     assert [o["attributes"]["color"] for o in objects] == ["red", "blue", "blue", "blue"]
     assert images.shape == (4, NUM_VIEWS, 8, 8, 3) and images[1, 3].mean() == 90
     assert len(pretraining_views(dataset, 8, None)[0]) == 1, "never a val or test object of the dataset"
@@ -107,6 +109,52 @@ def test_the_part_read_out_sees_part_facts_only_and_reaches_the_image_net():
                                                                 part_loss_weight=w), progress=False)
                .image_net.readout.weight for w in (0.0, 5.0)]
     assert not torch.equal(*weights), "the part loss changes what the image net learns"
+
+
+def test_part_crops_become_one_class_per_role_across_categories():
+    mug_entry, jug_entry = mug("red", [0]), mug("blue", [0])
+    mug_entry["part_roles"] = ["body", "handle"]
+    jug_entry["category"], jug_entry["part_roles"] = "jug", ["handle", "body", "spout_rim"]
+    maps = np.zeros((2, NUM_VIEWS, 4, 4), np.uint8)
+    maps[0, 0, 0] = [0, 1, 2, 2]
+    maps[1, 0, 0] = [0, 1, 2, 3]
+    classes, roles = part_classes([mug_entry, jug_entry], maps)
+    assert roles == sorted(mug_entry["attributes"]["parts"]) and roles.index("handle") == 0
+    assert classes[0, 0, 0].tolist() == [0, 1, 2, 2] and classes[1, 0, 0].tolist() == [0, 2, 1, 1]
+    with pytest.raises(ValueError, match="run the dataset command again"):
+        part_classes([mug("red", [0])], maps[:1])
+
+
+def test_the_dense_part_loss_is_least_for_the_cover_of_each_cell():
+    classes = torch.zeros((1, 8, 8), dtype=torch.long)
+    classes[0, :4, :4] = 2
+    classes[0, 4:, :2] = 1
+    cover = torch.nn.functional.avg_pool2d(torch.nn.functional.one_hot(classes, 3).permute(0, 3, 1, 2).float(), 4)
+    exact = part_map_loss(cover.clamp_min(1e-6).log(), classes)
+    assert exact < part_map_loss(torch.zeros((1, 3, 2, 2)), classes)
+    assert exact < part_map_loss(cover.flip(-1).clamp_min(1e-6).log(), classes)
+
+
+def test_pre_training_reads_the_part_crops_beside_the_views_and_learns_from_them(tmp_path):
+    entry = {**mug("red", [0, 1, 2]), "fold": "train", "part_roles": ["body", "handle"]}
+    dataset = write_source(tmp_path / "dataset", {"mug_a": entry, "mug_b": {**entry, "part_roles": ["body"]}})
+    (tmp_path / "dataset" / "parts").mkdir()
+    for object_id in ("mug_a", "mug_b"):
+        for v in range(NUM_VIEWS):
+            parts = np.zeros((16, 16), np.uint8)
+            parts[4:12, 4:12], parts[4:8, 12:] = 1, 2 if object_id == "mug_a" else 1
+            cv2.imwrite(str(tmp_path / "dataset" / "parts" / f"{view_key(object_id, v)}.png"), parts)
+    objects, images, part_maps = pretraining_views(dataset, 16, None, with_parts=True)
+    assert part_maps.shape == (2, NUM_VIEWS, 16, 16) and part_maps[0, 0, 5, 13] == 2 and part_maps[1, 0, 5, 13] == 1
+    config = ContrastiveConfig(epochs=1, batch_size=4, resolution=16, part_map_weight=1.0)
+    with pytest.raises(ValueError, match="part crops"):
+        train_encoder(objects, images, config, progress=False)
+    plain, with_map = (train_encoder(objects, images, ContrastiveConfig(epochs=1, batch_size=4, resolution=16,
+                                                                       part_map_weight=w), progress=False,
+                                     part_maps=part_maps) for w in (0.0, 1.0))
+    assert with_map.spec()["part_roles"] == sorted(entry["attributes"]["parts"]) and "part_roles" not in plain.spec()
+    assert not torch.equal(plain.image_net.conv[0].weight, with_map.image_net.conv[0].weight), \
+        "the part map's loss changes what the image net learns"
 
 
 def test_a_counterfactual_caption_is_false_of_its_view_by_one_fact():

@@ -1,4 +1,5 @@
-"""The image net's pooled option: channel maxima that say a part is there wherever the crop puts it."""
+"""The image net's pooled and part_roles options: channel maxima and part detectors that say a part is there
+wherever the crop puts it."""
 
 import numpy as np
 import pytest
@@ -26,8 +27,8 @@ def test_channel_maxima_do_not_move_with_the_part_while_the_spatial_read_out_doe
     with torch.no_grad():
         # 32 px apart (two strides of the fourth block), both far enough from the borders that the padding is
         # outside every receptive field that reaches the loop
-        here = net.conv_features(crop_with_handle(40, 40))
-        there = net.conv_features(crop_with_handle(72, 72))
+        here = net.conv_features(crop_with_handle(40, 40))[0]
+        there = net.conv_features(crop_with_handle(72, 72))[0]
     assert not torch.allclose(here[0], there[0], atol=1e-3)
     for moved, still in zip(here[1:], there[1:], strict=True):
         assert torch.allclose(moved, still, atol=1e-5)
@@ -56,4 +57,28 @@ def test_a_pooled_encoder_round_trips_through_a_checkpoint_and_a_bad_flag_is_ref
     bad = tmp_path / "bad.pt"
     save_checkpoint(bad, {"encoder": {**encoder.spec(), "pooled": "yes"}, "heads": heads}, {"encoder": encoder})
     with pytest.raises(CheckpointError, match="pooled must be true or false"):
+        load_grounding_model(bad, head="zero-shot")
+
+
+def test_a_part_map_adds_each_roles_largest_share_to_the_read_out_and_round_trips(tmp_path):
+    torch.manual_seed(0)
+    roles = ("handle", "lid")
+    net = SmallImageNet(64, part_roles=roles).eval()
+    assert net.readout.weight.shape[1] - SmallImageNet(64).readout.weight.shape[1] == 2 + len(roles)
+    with torch.no_grad():
+        inputs, logits = net.conv_features(crop_with_handle(10, 10, size=64))
+    assert logits.shape == (1, 2 + len(roles), 8, 8)
+    assert torch.allclose(inputs[-1], logits.softmax(dim=1).amax(dim=(2, 3)))
+    assert SmallImageNet(64).conv_features(crop_with_handle(10, 10, size=64))[1] is None
+    encoder = MiniLMCNNEncoder(32, part_roles=roles).eval()
+    assert encoder.spec() == {"kind": "minilm-cnn", "resolution": 32, "part_roles": ["handle", "lid"]}
+    path = tmp_path / "parts.pt"
+    heads = {"zero-shot": {"kind": "zero-shot", "pool": "mean", "views": "two", "dim": 512}}
+    save_checkpoint(path, {"encoder": encoder.spec(), "heads": heads}, {"encoder": encoder})
+    crops = [crop_with_handle(5, 5, size=32)[0].numpy()]
+    assert np.allclose(load_grounding_model(path, head="zero-shot").encoder.encode_images(crops),
+                       encoder.encode_images(crops), atol=1e-2)
+    bad = tmp_path / "bad.pt"
+    save_checkpoint(bad, {"encoder": {**encoder.spec(), "part_roles": "handle"}, "heads": heads}, {"encoder": encoder})
+    with pytest.raises(CheckpointError, match="part_roles must be a list"):
         load_grounding_model(bad, head="zero-shot")

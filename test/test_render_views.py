@@ -93,3 +93,18 @@ def test_crops_have_no_table_coloured_rim(monkeypatch):
         # The check sees a rim where there is one: the crops of a mask dilated by 2 px have it.
         monkeypatch.setattr(render, "square_crop", functools.partial(square_crop, dilate_px=2))
         assert all(cyan_pixels(c) > 0 for c in renderer.render(model, camera).crops)
+
+
+def test_part_crops_name_the_part_at_each_pixel_square_crop_shows():
+    model = build_object("mug", 3)
+    with ViewRenderer(96) as renderer:
+        views = renderer.render(model, ViewCamera(50.0, 0.45, 0.08, 30.0))
+    handle = 1 + next(k for k, part in enumerate(model.parts) if part.role == "handle")
+    for crop, parts in zip(views.crops, views.part_crops, strict=True):
+        assert parts.shape == crop.shape[:2] and parts.dtype == np.uint8
+        assert set(np.unique(parts)) <= set(range(len(model.parts) + 1))
+        object_pixels = (crop != square_crop(np.zeros_like(crop), np.zeros(crop.shape[:2], bool), 96)).any(-1)
+        assert ((parts > 0) == object_pixels).mean() > 0.97  # all but the silhouette's blended rim
+    shown = [(labels == handle - 1).sum() for labels in views.labels]
+    assert all(((parts == handle).sum() > 0) == (pixels > 0) for parts, pixels in
+               zip(views.part_crops, shown, strict=True) if pixels == 0 or pixels > 30)

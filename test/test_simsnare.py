@@ -207,6 +207,23 @@ def test_rerun_resumes_and_reproduces_the_records(dataset):
         generate(out, TINY, seed=4, image_size=96)
 
 
+def test_every_view_has_its_part_crop_and_a_dataset_without_them_gets_them_on_the_next_run(dataset):
+    out, _ = dataset
+    objects = objects_index(out)
+    for object_id, entry in objects.items():
+        assert entry["part_roles"] == [part.role for part in load_object(out, object_id).parts]
+        for v in range(NUM_VIEWS):
+            parts = cv2.imread(str(out / "parts" / f"{view_key(object_id, v)}.png"), cv2.IMREAD_UNCHANGED)
+            assert parts.shape == (96, 96) and 0 < parts.max() <= len(entry["part_roles"])
+    object_id = sorted(objects)[0]
+    kept = {v: (out / "parts" / f"{view_key(object_id, v)}.png").read_bytes() for v in range(NUM_VIEWS)}
+    view = (out / "views" / f"{view_key(object_id, 0)}.png").read_bytes()
+    (out / "parts" / f"{view_key(object_id, 3)}.png").unlink()
+    generate(out, TINY, seed=3, image_size=96, gallery=False)
+    assert {v: (out / "parts" / f"{view_key(object_id, v)}.png").read_bytes() for v in range(NUM_VIEWS)} == kept
+    assert (out / "views" / f"{view_key(object_id, 0)}.png").read_bytes() == view
+
+
 def test_more_train_expressions_leave_val_and_test_as_they_were(dataset):
     out, _ = dataset
     planned, facts = plan_objects(TINY, 3), facts_of(out)
@@ -242,7 +259,9 @@ def test_a_larger_preset_grows_from_a_smaller_ones_renders(dataset, tmp_path):
     small_ids, large_ids = set(objects_index(out)), set(objects_index(tmp_path))
     assert small_ids < large_ids
     some_id = sorted(small_ids)[0]
-    assert (tmp_path / "views" / f"{view_key(some_id, 0)}.png").samefile(out / "views" / f"{view_key(some_id, 0)}.png")
+    for folder in ("views", "parts"):
+        name = f"{folder}/{view_key(some_id, 0)}.png"
+        assert (tmp_path / name).samefile(out / name)
     assert sum(f["objects"] for f in summary["folds"].values()) == len(large_ids)
 
 

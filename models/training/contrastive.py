@@ -44,6 +44,10 @@ class ContrastiveConfig:
     # Counterfactual captions made per view (captions.counterfactual: false of it by one fact); each anchor of a
     # batch brings one as a hard negative its image must rank below its true captions. 0 = off.
     counterfactuals_per_view: int = 0
+    # Weight of the image net's part map (SmallImageNet's part_roles: which part role covers each cell of the
+    # crop, one 1x1 convolution of the third block's map for every category) fitted to the rendered
+    # segmentation (dataset parts/); each role's largest share joins the read-out. 0 = no part map.
+    part_map_weight: float = 0.0
 
 
 def views_fingerprint(views_dir: str | Path, object_ids: list[str]) -> str:
@@ -54,27 +58,48 @@ def views_fingerprint(views_dir: str | Path, object_ids: list[str]) -> str:
 
 
 def load_view_images(views_dir: str | Path, object_ids: list[str], resolution: int,
-                     cache_dir: str | Path | None = None) -> np.ndarray:
-    """[O, 8, r, r, 3] uint8 from views/<id>-<6..13>.png, resized as encode_images resizes crops."""
+                     cache_dir: str | Path | None = None, labels: bool = False) -> np.ndarray:
+    """[O, 8, r, r, 3] uint8 from views/<id>-<6..13>.png, resized as encode_images resizes crops; with
+    labels, [O, 8, r, r] of a per-pixel annotation in the same layout (parts/), nearest-neighbour resized."""
     paths = [Path(views_dir) / f"{view_key(o, v)}.png" for o in object_ids for v in range(NUM_VIEWS)]
-    digest = hashlib.sha256(f"{resolution}|{views_fingerprint(views_dir, object_ids)}".encode()).hexdigest()[:16]
-    cache = Path(cache_dir) / f"views-{digest}.npy" if cache_dir else None
+    digest = hashlib.sha256(f"{resolution}|{labels}|{views_fingerprint(views_dir, object_ids)}".encode())
+    cache = Path(cache_dir) / f"views-{digest.hexdigest()[:16]}.npy" if cache_dir else None
     if cache is not None and cache.is_file():
         return np.load(cache)
-    images = np.empty((len(object_ids), NUM_VIEWS, resolution, resolution, 3), np.uint8)
+    images = np.empty((len(object_ids), NUM_VIEWS, resolution, resolution, *([] if labels else [3])), np.uint8)
     for i, path in enumerate(tqdm(paths, desc="loading views", leave=False)):
-        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise FileNotFoundError(f"{path}: view image missing or unreadable")
-        images[i // NUM_VIEWS, i % NUM_VIEWS] = resize_crops([cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)], resolution)[0]
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED if labels else cv2.IMREAD_COLOR)
+        if image is None:
+            raise FileNotFoundError(f"{path}: view image missing or unreadable"
+                                    + (" (datasets rendered before part crops were kept: run the dataset "
+                                       "command again)" if labels else ""))
+        images[i // NUM_VIEWS, i % NUM_VIEWS] = (
+            cv2.resize(image, (resolution, resolution), interpolation=cv2.INTER_NEAREST) if labels
+            else resize_crops([cv2.cvtColor(image, cv2.COLOR_BGR2RGB)], resolution)[0])
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)
         np.save(cache, images)
     return images
 
 
+def part_classes(objects: list[dict], part_maps: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Part index + 1 maps [O, 8, r, r] (dataset parts/) -> a class per pixel, the same for every category:
+    0 no object, 1 a part no expression names (a body, a seat), 2 + i the i-th of the named roles (sorted)."""
+    roles = sorted({role for obj in objects for role in obj["attributes"]["parts"]})
+    classes = np.zeros_like(part_maps)
+    for o, obj in enumerate(objects):
+        if "part_roles" not in obj:
+            raise ValueError("objects.json has no part_roles (made before part crops were kept): run the dataset "
+                             "command again")
+        named = obj["attributes"]["parts"]
+        lookup = np.array([0, *(2 + roles.index(r) if r in named else 1 for r in obj["part_roles"])], np.uint8)
+        classes[o] = lookup[np.minimum(part_maps[o], len(lookup) - 1)]
+    return classes, roles
+
+
 def shifted(images: torch.Tensor, max_shift: int, generator: torch.Generator) -> torch.Tensor:
-    """Random per-image translation (the crops' borders are background, so rolling is harmless)."""
+    """Random per-image translation of [B, H, W, C] (the crops' borders are background, so rolling is
+    harmless; an annotation stacked as a channel moves with its image)."""
     if max_shift == 0:
         return images
     shifts = torch.randint(-max_shift, max_shift + 1, (len(images), 2), generator=generator)
@@ -167,10 +192,22 @@ def one_of(rows_of_image: list[torch.Tensor], images: torch.Tensor, generator: t
         else torch.zeros(0, dtype=torch.long)
 
 
+def part_map_loss(logits: torch.Tensor, classes: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy of each cell's class logits [B, K, h, w] against the share of the cell's pixels of each
+    class (classes [B, H, W], H and W multiples of h and w), counted rather than one-hot (K x fewer numbers)."""
+    count, n_classes, h, w = logits.shape
+    height, width = classes.shape[1:]
+    cell = (torch.arange(height)[:, None] // (height // h)) * w + torch.arange(width)[None, :] // (width // w)
+    index = (torch.arange(count)[:, None, None] * h * w + cell) * n_classes + classes.long()
+    cover = torch.bincount(index.flatten(), minlength=count * h * w * n_classes).view(count, h, w, n_classes)
+    target = cover.permute(0, 3, 1, 2).float() / (height // h * (width // w))
+    return -(target * logits.log_softmax(dim=1)).sum(dim=1).mean()
+
+
 def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveConfig, seed: int = 0,
-                  progress: bool = True) -> MiniLMCNNEncoder:
-    """Pre-train projection + CNN on captions of the objects' views (images[i] are objects[i]'s 8 views);
-    returned frozen."""
+                  progress: bool = True, part_maps: np.ndarray | None = None) -> MiniLMCNNEncoder:
+    """Pre-train projection + CNN on captions of the objects' views (images[i] are objects[i]'s 8 views;
+    part_maps[i] their part crops, needed by config.part_map_weight); returned frozen."""
     torch.manual_seed(seed)
     generator = torch.Generator().manual_seed(seed)
     captions = CaptionSet.build(objects, config.captions_per_view, np.random.default_rng(seed),
@@ -180,7 +217,13 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     categories = sorted({obj["category"] for obj in objects})
     category_of = torch.tensor([categories.index(obj["category"]) for obj in objects])
     flat_images = torch.from_numpy(images).flatten(0, 1)
-    encoder = MiniLMCNNEncoder(config.resolution, config.pooled)
+    roles: list[str] = []
+    if config.part_map_weight:
+        if part_maps is None:
+            raise ValueError("contrastive.part_map_weight needs the views' part crops")
+        classes, roles = part_classes(objects, part_maps)
+        flat_images = torch.cat([flat_images, torch.from_numpy(classes).flatten(0, 1)[..., None]], dim=-1)
+    encoder = MiniLMCNNEncoder(config.resolution, config.pooled, tuple(roles))
     scale = torch.nn.Parameter(torch.tensor(float(np.log(1 / 0.07))))
     part_columns = captions.part_columns()
     part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns)) if config.part_loss_weight else None
@@ -196,12 +239,15 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
             rows = torch.cat([one_of(captions.captions_of_image, members, generator),
                               one_of(captions.counterfactuals_of_image, anchors, generator)])
             positive = true_of(captions.caption_facts[rows], captions.image_facts[members])
-            image_features = encoder.image_net(shifted(flat_images[members], config.max_shift, generator))
+            batch = shifted(flat_images[members], config.max_shift, generator)
+            image_features, part_logits = encoder.image_net.features_and_part_map(batch[..., :3])
             loss = contrastive_loss(encoder.compose_text(table, rows.tolist(), phrase_embeddings), image_features,
                                     scale, positive)
             if part_readout is not None:
                 loss = loss + config.part_loss_weight * F.binary_cross_entropy_with_logits(
                     part_readout(normalise(image_features)), captions.image_facts[members][:, part_columns])
+            if part_logits is not None:
+                loss = loss + config.part_map_weight * part_map_loss(part_logits, batch[..., 3])
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()

@@ -64,8 +64,10 @@ def load_config(path: str | Path, overrides: list[str]) -> dict:
     return config
 
 
-def pretraining_views(data_config: dict, resolution: int, cache_dir: Path | None) -> tuple[list[dict], np.ndarray]:
-    """The objects whose view captions pre-train the encoder, and their views: the dataset's train fold
+def pretraining_views(data_config: dict, resolution: int, cache_dir: Path | None, with_parts: bool = False,
+                      ) -> tuple[list[dict], np.ndarray, np.ndarray | None]:
+    """The objects whose view captions pre-train the encoder, their views and, with_parts, their part crops
+    (the parts/ folder beside each views/ folder): the dataset's train fold
     (never a val or test object) and every object of each caption pool (`data.caption_pools`: SimSNARE
     datasets of another seed, whose objects are other instances; CLIP's web images hold every category
     of SNARE, a train fold's captions only its own)."""
@@ -73,6 +75,7 @@ def pretraining_views(data_config: dict, resolution: int, cache_dir: Path | None
     sources += [(Path(pool["objects"]), Path(pool["views"]), False) for pool in data_config.get("caption_pools", [])]
     objects: list[dict] = []
     images: list[np.ndarray] = []
+    part_maps: list[np.ndarray] = []
     seen: set[str] = set()
     for objects_file, views, train_only in sources:
         entries = {o: e for o, e in json.loads(objects_file.read_text()).items()
@@ -87,7 +90,9 @@ def pretraining_views(data_config: dict, resolution: int, cache_dir: Path | None
         seen.update(ids)
         objects += [entries[o] for o in ids]
         images.append(load_view_images(views, ids, resolution, cache_dir))
-    return objects, np.concatenate(images)
+        if with_parts:
+            part_maps.append(load_view_images(views.parent / "parts", ids, resolution, cache_dir, labels=True))
+    return objects, np.concatenate(images), np.concatenate(part_maps) if with_parts else None
 
 
 def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress: bool) -> tuple[dict, FeatureData,
@@ -103,9 +108,10 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     if "encoder" in stages or not encoder_file.is_file():
         contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"],
                                            "pooled": spec.get("pooled", False)})
-        objects, images = pretraining_views(data_config, contrastive.resolution, cache_dir)
+        objects, images, part_maps = pretraining_views(data_config, contrastive.resolution, cache_dir,
+                                                       bool(contrastive.part_map_weight))
         encoder = train_encoder(objects, images, contrastive, seed=int(config.get("encoder_seed", 0)),
-                                progress=progress)
+                                progress=progress, part_maps=part_maps)
         save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}, "dataset_version": version},
                         {"encoder": encoder})
     # Always the weights as stored (float16), so features match those of any later run and of the checkpoint.

@@ -109,32 +109,45 @@ def adopt_renders(out_dir: Path, source: Path, planned: list[PlannedObject], set
     made, wanted = ([str(d.get(k)) for k in keys] for d in (theirs, settings))
     if made != wanted:
         raise ValueError(f"{source} was made with version/seed/image size {'/'.join(made)}, not {'/'.join(wanted)}")
-    mine, available = read_progress(out_dir), read_progress(source)
-    (out_dir / "views").mkdir(parents=True, exist_ok=True)
+    mine = read_progress(out_dir)
+    available = {o: e for o, e in read_progress(source).items() if has_view_files(source, o)}
+    for folder in ("views", "parts"):
+        (out_dir / folder).mkdir(parents=True, exist_ok=True)
     with (out_dir / PROGRESS_FILE).open("a") as log:
         for obj in planned:
             if obj.object_id in available and obj.object_id not in mine:
-                for i in range(NUM_VIEWS):
-                    name = f"views/{view_key(obj.object_id, i)}.png"
+                for name in view_files(obj.object_id):
                     (out_dir / name).unlink(missing_ok=True)
                     (out_dir / name).hardlink_to(source / name)
                 log.write(json.dumps(available[obj.object_id]) + "\n")
 
 
+def view_files(object_id: str) -> list[str]:
+    """An object's files under its dataset's folder: views/<key>.png, its crops, and parts/<key>.png, the
+    part index + 1 at each of their pixels (0 off the object; objects.json's part_roles names the parts)."""
+    return [f"{folder}/{view_key(object_id, i)}.png" for folder in ("views", "parts") for i in range(NUM_VIEWS)]
+
+
+def has_view_files(root: Path, object_id: str) -> bool:
+    return all((root / name).is_file() for name in view_files(object_id))
+
+
 def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, seed: int) -> dict[str, dict]:
-    """Render the views of every planned object not rendered yet; returns id -> {camera, measures}."""
-    views_dir = out_dir / "views"
-    views_dir.mkdir(parents=True, exist_ok=True)
+    """Render the views of every planned object not rendered yet (or rendered before part crops were
+    kept); returns id -> {camera, measures}."""
+    for folder in ("views", "parts"):
+        (out_dir / folder).mkdir(parents=True, exist_ok=True)
     progress = out_dir / PROGRESS_FILE
     done = read_progress(out_dir)
-    todo = [o for o in planned if o.object_id not in done]
+    todo = [o for o in planned if o.object_id not in done or not has_view_files(out_dir, o.object_id)]
     with ViewRenderer(image_size) as renderer, progress.open("a") as log:
         for obj in tqdm(todo, desc="rendering views", unit="object"):
             model = build_object(obj.category, obj.seed)
             camera = ViewCamera.draw(object_rng(seed, obj, "camera"))
             views = renderer.render(model, camera)
-            for i, crop in enumerate(views.crops):
-                cv2.imwrite(str(views_dir / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
+            for i, (crop, parts) in enumerate(zip(views.crops, views.part_crops, strict=True)):
+                cv2.imwrite(str(out_dir / "views" / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
+                cv2.imwrite(str(out_dir / "parts" / f"{view_key(obj.object_id, i)}.png"), parts)
             entry = {"object_id": obj.object_id, "camera": asdict(camera),
                      "measures": [m.to_json() for m in views.measures]}
             log.write(json.dumps(entry) + "\n")
@@ -193,7 +206,7 @@ def object_entry(obj: PlannedObject, model: ObjectModel, seen: Look, facts: dict
     """objects.json's entry: the attributes with the colours the views show, and what they show."""
     attributes = {**model.attributes, "color": facts["color"], "colors": facts["colors"]}
     return {"category": obj.category, "fold": obj.fold, "seed": obj.seed, "attributes": attributes,
-            "camera": camera, **seen.to_json(), "visible": seen.shown}
+            "camera": camera, **seen.to_json(), "visible": seen.shown, "part_roles": [p.role for p in model.parts]}
 
 
 def save_claims(path: Path, pairs: list[tuple[Record, Expression]], facts: dict[str, dict]) -> None:

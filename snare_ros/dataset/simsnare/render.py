@@ -18,7 +18,7 @@ import numpy as np
 import pybullet as p
 
 from snare_ros.constants import NUM_VIEWS
-from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop
+from snare_ros.crops import DEFAULT_CROP_SIZE, square_crop, square_labels
 from snare_ros.sim.camera import CameraSpec
 from snare_ros.sim.objects import ObjectModel, spawn_object
 from snare_ros.sim.world import TABLE_RGBA
@@ -74,11 +74,13 @@ class ViewCamera:
 class ObjectViews:
     """crops[i] is view i (camera at azimuth i*45 degrees, 0 = front); measures[i] is what view i
     shows of each part (pixels, what it touches, the silhouette's box); labels[i] is view i's rendered
-    window with the part index per pixel (-1 off the object): crops[i] is square_crop of its mask."""
+    window with the part index per pixel (-1 off the object): crops[i] is square_crop of its mask, and
+    part_crops[i] the part index + 1 (0 off the object) at each pixel of crops[i]."""
 
     crops: list[np.ndarray]
     measures: list[ViewMeasure]
     labels: list[np.ndarray]
+    part_crops: list[np.ndarray]
 
     @property
     def part_pixels(self) -> np.ndarray:
@@ -148,7 +150,9 @@ class ViewRenderer:
         view = p.computeViewMatrix(eye.tolist(), aim.tolist(), [0, 0, 1])
         left, top, width, height = self.window(eye, aim, target, radius)
         projection = self.projection(left, top, width, height)
-        crops, measures, labels = [], [], []
+        if len(model.parts) >= 255:
+            raise ValueError(f"{model.object_id} has {len(model.parts)} parts: part crops hold at most 254")
+        crops, measures, labels, part_crops = [], [], [], []
         for i in range(NUM_VIEWS):
             # The camera is at world azimuth 180 degrees; turning the object by 180 - i*45 puts it at
             # azimuth i*45 in the object's frame.
@@ -165,8 +169,9 @@ class ViewRenderer:
                 raise RuntimeError(f"{model.object_id} view {i} runs off the rendered window")
             crops.append(square_crop(rgb, on, self.image_size))
             labels.append(np.where(on, seg >> 24, -1).astype(np.int16))
+            part_crops.append(square_labels((labels[-1] + 1).astype(np.uint8), on, self.image_size))
             measures.append(measure_view(labels[-1], len(model.parts)))
-        return ObjectViews(crops, measures, labels)
+        return ObjectViews(crops, measures, labels, part_crops)
 
 
 def turning_sphere(model: ObjectModel) -> tuple[np.ndarray, float]:
