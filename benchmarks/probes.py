@@ -229,8 +229,8 @@ def view_tasks(train: list[dict], test: list[dict], minimum: int) -> list[ViewTa
 
 
 def cnn_features(net: SmallImageNet, images: torch.Tensor) -> tuple[Features, Features]:
-    """(the read-out's input: conv features, channel maxima if pooled, and colour histograms [N, 2104 or 2296],
-    its output [N, 512]) in one pass."""
+    """(the read-out's input: conv features, channel maxima if pooled, part shares with part_roles and colour
+    histograms, its output [N, 512]) in one pass."""
     captured: list[torch.Tensor] = []
     hook = net.readout.register_forward_hook(lambda module, inputs, output: captured.append(inputs[0]))
     try:
@@ -286,13 +286,19 @@ def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, F
     flat = torch.from_numpy(images)
     side = images.shape[1] // PIXEL_SIDE
     pixels = images.reshape(len(images), PIXEL_SIDE, side, PIXEL_SIDE, side, 3).mean((2, 4)) / 255.0
+    net = encoder.image_net.eval()
     torch.manual_seed(0)
-    _, random_cnn = cnn_features(SmallImageNet(encoder.resolution, pooled=encoder.image_net.pooled).eval(), flat)
-    before, projected = cnn_features(encoder.image_net.eval(), flat)
-    return {f"colours {encoder.resolution}px": np.stack([colour_histogram(image) for image in images]),
-            f"pixels {PIXEL_SIDE}px": pixels.reshape(len(images), -1).astype(np.float32),
-            f"silhouette {encoder.resolution}px": silhouette_profile(flat).numpy(),
-            "cnn random": random_cnn, "cnn pre-proj": before, "cnn": projected}
+    _, random_cnn = cnn_features(SmallImageNet(encoder.resolution, pooled=net.pooled, part_roles=net.part_roles).eval(),
+                                 flat)
+    before, projected = cnn_features(net, flat)
+    features = {f"colours {encoder.resolution}px": np.stack([colour_histogram(image) for image in images]),
+                f"pixels {PIXEL_SIDE}px": pixels.reshape(len(images), -1).astype(np.float32),
+                f"silhouette {encoder.resolution}px": silhouette_profile(flat).numpy(),
+                "cnn random": random_cnn, "cnn pre-proj": before, "cnn": projected}
+    if net.part_roles:
+        with torch.no_grad():  # the part map's largest share of each class, the last of the conv's read-out inputs
+            features["cnn part map"] = torch.cat([net.conv_features(b)[0][-1] for b in flat.split(BATCH)]).numpy()
+    return features
 
 
 def image_probes(dataset: Path, encoder: MiniLMCNNEncoder, split: str, limit: int | None, minimum: int,

@@ -128,9 +128,9 @@ class SmallImageNet(nn.Module):
     the crop's colour histograms join it before the last layer. With pooled, each channel's maximum over
     the last two blocks' maps joins it too: whether a part is anywhere in the crop, wherever this
     category puts it (the spatial read-out ties a part to the places the train categories put it). With
-    part_roles, a 1x1 convolution of the third block's map says which of them covers each cell (0 no
-    object, 1 an unnamed part such as a body, 2 + i part_roles[i]; pre-training fits it to the rendered
-    segmentation) and each role's largest share joins the read-out: a part detector shared by every category."""
+    part_roles, a 1x1 convolution of the third block's map says for each cell whether it shows a part of
+    each role (pre-training fits it to the rendered segmentation) and each role's highest probability over
+    the cells joins the read-out: a part detector shared by every category, wherever the part is."""
 
     def __init__(self, resolution: int = 64, widths: tuple[int, ...] = (16, 32, 64, 128), pooled: bool = False,
                  part_roles: tuple[str, ...] = ()):
@@ -145,8 +145,8 @@ class SmallImageNet(nn.Module):
         self.part_roles = tuple(part_roles)
         self.block_ends = tuple(block_ends[-2:])  # where conv's last two blocks end
         self.conv = nn.Sequential(*layers, nn.Conv2d(widths[-1], 64, 1), nn.ReLU(), nn.Flatten())
-        self.part_map = nn.Conv2d(widths[-2], 2 + len(part_roles), 1) if part_roles else None
-        pooled_dim = (sum(widths[-2:]) if pooled else 0) + (2 + len(part_roles) if part_roles else 0)
+        self.part_map = nn.Conv2d(widths[-2], len(part_roles), 1) if part_roles else None
+        pooled_dim = (sum(widths[-2:]) if pooled else 0) + len(part_roles)
         self.readout = nn.Linear(64 * side * side + pooled_dim + HISTOGRAM_DIM, FEATURE_DIM)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
@@ -155,14 +155,14 @@ class SmallImageNet(nn.Module):
 
     def features_and_part_map(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
         """uint8 [B, H, W, 3] -> the [B, 512] features and, with part_roles, the part map's logits
-        [B, 2 + roles, H/8, W/8] that pre-training fits to the segmentation."""
+        [B, roles, H/8, W/8] that pre-training fits to the segmentation."""
         inputs, part_logits = self.conv_features(images)
         return self.readout(torch.cat([*inputs, colour_histograms(images)], dim=1)), part_logits
 
     def conv_features(self, images: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor | None]:
         """uint8 [B, H, W, 3] -> the read-out's inputs from the conv (the flattened map; if pooled the
-        channel maxima of the last two blocks; with part_roles each class's largest share of a cell) and
-        the part map's logits."""
+        channel maxima of the last two blocks; with part_roles each role's highest probability over the
+        cells) and the part map's logits."""
         x = (images.permute(0, 3, 1, 2).float() / 255.0 - 0.5) / 0.25
         third_end, fourth_end = self.block_ends
         third = self.conv[:third_end](x)
@@ -172,7 +172,7 @@ class SmallImageNet(nn.Module):
             inputs += [third.amax(dim=(2, 3)), fourth.amax(dim=(2, 3))]
         part_logits = self.part_map(third) if self.part_map is not None else None
         if part_logits is not None:
-            inputs.append(part_logits.softmax(dim=1).amax(dim=(2, 3)))
+            inputs.append(part_logits.sigmoid().amax(dim=(2, 3)))
         return inputs, part_logits
 
 

@@ -125,14 +125,17 @@ def test_part_crops_become_one_class_per_role_across_categories():
         part_classes([mug("red", [0])], maps[:1])
 
 
-def test_the_dense_part_loss_is_least_for_the_cover_of_each_cell():
+def test_the_part_map_loss_is_least_for_the_cells_each_role_shows_and_weighs_rare_parts_up():
     classes = torch.zeros((1, 8, 8), dtype=torch.long)
-    classes[0, :4, :4] = 2
-    classes[0, 4:, :2] = 1
-    cover = torch.nn.functional.avg_pool2d(torch.nn.functional.one_hot(classes, 3).permute(0, 3, 1, 2).float(), 4)
-    exact = part_map_loss(cover.clamp_min(1e-6).log(), classes)
-    assert exact < part_map_loss(torch.zeros((1, 3, 2, 2)), classes)
-    assert exact < part_map_loss(cover.flip(-1).clamp_min(1e-6).log(), classes)
+    classes[0, :4, :4] = 1  # an unnamed part (a body)
+    classes[0, 0, 0] = 2  # one pixel of the first role, in the top-left cell
+    shown = torch.zeros((1, 2, 2, 2))
+    shown[0, 0, 0, 0] = 1.0
+    exact = part_map_loss(10 * (2 * shown - 1), classes)
+    assert exact < 1e-3
+    assert exact < part_map_loss(torch.zeros((1, 2, 2, 2)), classes)
+    never = part_map_loss(torch.full((1, 2, 2, 2), -10.0), classes)
+    assert never > 4, "a detector that never fires is as wrong as the cells it misses, however few"
 
 
 def test_pre_training_reads_the_part_crops_beside_the_views_and_learns_from_them(tmp_path):

@@ -60,15 +60,15 @@ def test_a_pooled_encoder_round_trips_through_a_checkpoint_and_a_bad_flag_is_ref
         load_grounding_model(bad, head="zero-shot")
 
 
-def test_a_part_map_adds_each_roles_largest_share_to_the_read_out_and_round_trips(tmp_path):
+def test_a_part_map_adds_each_roles_highest_probability_to_the_read_out_and_round_trips(tmp_path):
     torch.manual_seed(0)
     roles = ("handle", "lid")
     net = SmallImageNet(64, part_roles=roles).eval()
-    assert net.readout.weight.shape[1] - SmallImageNet(64).readout.weight.shape[1] == 2 + len(roles)
+    assert net.readout.weight.shape[1] - SmallImageNet(64).readout.weight.shape[1] == len(roles)
     with torch.no_grad():
         inputs, logits = net.conv_features(crop_with_handle(10, 10, size=64))
-    assert logits.shape == (1, 2 + len(roles), 8, 8)
-    assert torch.allclose(inputs[-1], logits.softmax(dim=1).amax(dim=(2, 3)))
+    assert logits.shape == (1, len(roles), 8, 8)
+    assert torch.allclose(inputs[-1], logits.sigmoid().amax(dim=(2, 3)))
     assert SmallImageNet(64).conv_features(crop_with_handle(10, 10, size=64))[1] is None
     encoder = MiniLMCNNEncoder(32, part_roles=roles).eval()
     assert encoder.spec() == {"kind": "minilm-cnn", "resolution": 32, "part_roles": ["handle", "lid"]}

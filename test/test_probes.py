@@ -8,6 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
+
+from snare_ros.models.encoders import MiniLMCNNEncoder
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -56,6 +59,17 @@ def test_text_pairs_differ_in_the_probed_fact_and_hold_out_words():
     tested = {w for s, r in zip(colours.sentences, colours.roles, strict=True) if r == "test" for w in s.split()}
     assert {"grey", "wooden", "tan"} <= tested and not {"grey", "wooden", "tan"} & {
         w for s, r in zip(colours.sentences, colours.roles, strict=True) if r == "fit" for w in s.split()}
+
+
+def test_an_encoder_with_a_part_map_is_probed_on_its_part_shares_alone():
+    torch.manual_seed(0)
+    images = np.random.default_rng(0).integers(0, 255, (5, 64, 64, 3), dtype=np.uint8)
+    plain = probes.image_features(MiniLMCNNEncoder(64), images)
+    with_map = probes.image_features(MiniLMCNNEncoder(64, part_roles=("handle", "lid")), images)
+    assert set(plain) == IMAGE_ENCODERS - {"colours full size"} and "cnn part map" not in plain
+    shares = with_map["cnn part map"]
+    assert shares.shape == (5, 2) and ((shares > 0) & (shares < 1)).all()
+    assert with_map["cnn random"].shape == with_map["cnn"].shape
 
 
 @pytest.fixture(scope="module")

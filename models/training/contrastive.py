@@ -44,9 +44,9 @@ class ContrastiveConfig:
     # Counterfactual captions made per view (captions.counterfactual: false of it by one fact); each anchor of a
     # batch brings one as a hard negative its image must rank below its true captions. 0 = off.
     counterfactuals_per_view: int = 0
-    # Weight of the image net's part map (SmallImageNet's part_roles: which part role covers each cell of the
-    # crop, one 1x1 convolution of the third block's map for every category) fitted to the rendered
-    # segmentation (dataset parts/); each role's largest share joins the read-out. 0 = no part map.
+    # Weight of the image net's part map (SmallImageNet's part_roles: whether each cell of the crop shows a
+    # part of each role, one 1x1 convolution of the third block's map for every category) fitted to the
+    # rendered segmentation (dataset parts/); each role's highest probability joins the read-out. 0 = none.
     part_map_weight: float = 0.0
 
 
@@ -193,15 +193,19 @@ def one_of(rows_of_image: list[torch.Tensor], images: torch.Tensor, generator: t
 
 
 def part_map_loss(logits: torch.Tensor, classes: torch.Tensor) -> torch.Tensor:
-    """Cross-entropy of each cell's class logits [B, K, h, w] against the share of the cell's pixels of each
-    class (classes [B, H, W], H and W multiples of h and w), counted rather than one-hot (K x fewer numbers)."""
-    count, n_classes, h, w = logits.shape
+    """Binary cross-entropy of each cell's role logits [B, R, h, w] against whether any of the cell's pixels
+    shows that role (classes [B, H, W] as part_classes gives them, H and W multiples of h and w), the cells
+    with a role and those without weighed alike: parts cover few cells, and a detector that never fires
+    would otherwise be nearly right."""
+    count, n_roles, h, w = logits.shape
     height, width = classes.shape[1:]
+    n_classes = 2 + n_roles
     cell = (torch.arange(height)[:, None] // (height // h)) * w + torch.arange(width)[None, :] // (width // w)
     index = (torch.arange(count)[:, None, None] * h * w + cell) * n_classes + classes.long()
     cover = torch.bincount(index.flatten(), minlength=count * h * w * n_classes).view(count, h, w, n_classes)
-    target = cover.permute(0, 3, 1, 2).float() / (height // h * (width // w))
-    return -(target * logits.log_softmax(dim=1)).sum(dim=1).mean()
+    shown = cover[..., 2:].permute(0, 3, 1, 2) > 0
+    loss = F.binary_cross_entropy_with_logits(logits, shown.float(), reduction="none")
+    return torch.stack([loss[cells].mean() for cells in (shown, ~shown) if cells.any()]).mean()
 
 
 def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveConfig, seed: int = 0,
