@@ -54,6 +54,7 @@ from snare_ros.dataset.simsnare.language import COMPARATIVES, COUNTABLE, NOUNS, 
 from snare_ros.dataset.snare_format import view_key
 from snare_ros.models import load_grounding_model
 from snare_ros.models.encoders import (
+    HISTOGRAM_DIM,
     MiniLMCNNEncoder,
     SmallImageNet,
     colour_histograms,
@@ -295,9 +296,8 @@ def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, F
                 f"pixels {PIXEL_SIDE}px": pixels.reshape(len(images), -1).astype(np.float32),
                 f"silhouette {encoder.resolution}px": silhouette_profile(flat).numpy(),
                 "cnn random": random_cnn, "cnn pre-proj": before, "cnn": projected}
-    if net.part_roles:
-        with torch.no_grad():  # the part map's largest share of each class, the last of the conv's read-out inputs
-            features["cnn part map"] = torch.cat([net.conv_features(b)[0][-1] for b in flat.split(BATCH)]).numpy()
+    if net.part_roles:  # each role's highest probability: the read-out's last inputs before the colour histograms
+        features["cnn part map"] = before[:, -HISTOGRAM_DIM - len(net.part_roles):-HISTOGRAM_DIM]
     return features
 
 
