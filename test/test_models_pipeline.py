@@ -106,6 +106,17 @@ def test_shipped_checkpoint_describes_itself(simsnare_output):
     assert model.view_gain(11) == pytest.approx(gains["3"]) and model.view_gain(0) == 0.0
 
 
+def test_stored_encoder_is_reused_only_for_its_own_settings(simsnare_output):
+    config = simsnare_output / "config.yaml"
+    stored = read_checkpoint(simsnare_output / "out" / "encoder.pt")[0]["pretraining"]
+    assert stored["epochs"] == 3 and stored["resolution"] == 32 and stored["encoder_seed"] == 0
+    assert main(["--config", str(config), "--stages", "features", "--no-progress"]) == 0
+    for change, named in (("contrastive.epochs=4", "epochs 3 -> 4"), ("encoder_seed=1", "encoder_seed 0 -> 1"),
+                          ("encoder.pooled=true", "pooled False -> True")):
+        with pytest.raises(ValueError, match=f"other settings than the config's \\({named}\\)"):
+            main(["--config", str(config), "--stages", "features", "--no-progress", "--set", change])
+
+
 def test_real_snare_layout_trains_evaluates_and_writes_leaderboard(tmp_path):
     data = synthetic_snare(tmp_path / "snare", objects=40, records={"train": 300, "val": 60, "test": 40})
     config = write_config(tmp_path / "config.yaml", "config/models/snare.yaml", **{

@@ -12,6 +12,7 @@ interrupted run leaves valid outputs for the seeds it finished.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing
 import os
@@ -105,25 +106,41 @@ def encoder_and_features(config: dict, stages: set[str], out_dir: Path, progress
     version = dataset_version([*folds.values(), Path(data_config["objects"])])
     encoder_file = out_dir / "encoder.pt"
     cache_dir = Path(data_config.get("cache_dir", "data/cache"))
+    contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"],
+                                       "pooled": spec.get("pooled", False)})
+    settings = {"encoder_seed": int(config.get("encoder_seed", 0)), **dataclasses.asdict(contrastive)}
     if "encoder" in stages or not encoder_file.is_file():
-        contrastive = ContrastiveConfig(**{**config.get("contrastive", {}), "resolution": spec["resolution"],
-                                           "pooled": spec.get("pooled", False)})
         objects, images, part_maps = pretraining_views(data_config, contrastive.resolution, cache_dir,
                                                        bool(contrastive.part_map_weight))
-        encoder = train_encoder(objects, images, contrastive, seed=int(config.get("encoder_seed", 0)),
+        encoder = train_encoder(objects, images, contrastive, seed=settings["encoder_seed"],
                                 progress=progress, part_maps=part_maps)
-        save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}, "dataset_version": version},
-                        {"encoder": encoder})
+        save_checkpoint(encoder_file, {"encoder": encoder.spec(), "heads": {}, "dataset_version": version,
+                                       "pretraining": settings}, {"encoder": encoder})
     # Always the weights as stored (float16), so features match those of any later run and of the checkpoint.
     meta, tensors = read_checkpoint(encoder_file)
     if meta.get("dataset_version") != version:
         raise ValueError(f"{encoder_file} was pre-trained on SimSNARE version {meta.get('dataset_version')}, the data "
                          f"is version {version}: run the encoder stage again")
+    check_pretraining(encoder_file, meta.get("pretraining"), settings)
     encoder = MiniLMCNNEncoder.from_spec(meta["encoder"])
     load_module_weights(encoder_file, encoder, "encoder", tensors)
     data = extract_features(encoder, folds, Path(data_config["views"]), Path(data_config["features_dir"]),
                             cache_dir, progress, version)
     return encoder.spec(), data, encoder
+
+
+def check_pretraining(encoder_file: Path, stored: dict | None, settings: dict) -> None:
+    """A stored encoder is reused only for the settings it was pre-trained with: features of another encoder
+    than the config describes would be reported under the config's name."""
+    if stored is None:
+        print(f"warning: {encoder_file} does not record its pre-training settings (made before they were kept); "
+              "reusing it as it is", file=sys.stderr)
+        return
+    changed = {key: (stored.get(key), value) for key, value in settings.items() if stored.get(key) != value}
+    if changed:
+        listed = ", ".join(f"{key} {old!r} -> {new!r}" for key, (old, new) in sorted(changed.items()))
+        raise ValueError(f"{encoder_file} was pre-trained with other settings than the config's ({listed}): run "
+                         "the encoder stage again (--stages encoder,features,heads) or set another output")
 
 
 def run_seed(rows: list[RunSpec], folds: dict[str, FeatureFold], train: TrainConfig, seed: int,
