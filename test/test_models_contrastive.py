@@ -9,6 +9,7 @@ import torch
 from fixtures.synthetic import object_entry
 
 from snare_ros.constants import NUM_VIEWS
+from snare_ros.crops import BACKGROUND_RGB
 from snare_ros.dataset.simsnare.captions import counterfactual, view_facts
 from snare_ros.dataset.snare_format import view_key
 from snare_ros.models.training.contrastive import (
@@ -18,6 +19,7 @@ from snare_ros.models.training.contrastive import (
     contrastive_loss,
     part_classes,
     part_map_loss,
+    silhouette_log_aspect,
     train_encoder,
     true_of,
 )
@@ -213,3 +215,21 @@ def test_pre_training_a_pooled_image_net_gives_an_encoder_that_says_so():
     assert pooled.spec() == {**plain.spec(), "pooled": True}
     assert pooled.image_net.readout.in_features == plain.image_net.readout.in_features + 64 + 128
     assert np.isfinite(pooled.encode_images(list(images[0]))).all()
+
+
+def test_silhouette_proportion_is_the_object_pixels_box_whatever_the_colour():
+    crops = np.tile(np.array(BACKGROUND_RGB, np.uint8), (3, 16, 16, 1))
+    crops[0, 2:14, 6:9] = (200, 30, 30)  # 12 rows by 3 columns
+    crops[1, 7:9, 1:15] = (0, 0, 0)  # 2 by 14, black
+    aspects = silhouette_log_aspect(torch.from_numpy(crops))
+    assert aspects.tolist() == pytest.approx([np.log(12 / 3), np.log(2 / 14), 0.0])
+
+
+def test_the_proportion_read_out_changes_what_the_image_net_learns_and_nothing_without_it():
+    objects = [mug("red", [0, 1, 2]), mug("blue", list(range(NUM_VIEWS)))]
+    images = np.random.default_rng(1).integers(0, 255, (2, NUM_VIEWS, 16, 16, 3), dtype=np.uint8)
+    images[..., :4, :, :] = BACKGROUND_RGB
+    weights = [train_encoder(objects, images, ContrastiveConfig(epochs=1, batch_size=4, resolution=16,
+                                                                proportion_loss_weight=w), progress=False)
+               .image_net.readout.weight for w in (0.0, 5.0, 0.0)]
+    assert not torch.equal(weights[0], weights[1]) and torch.equal(weights[0], weights[2])
