@@ -25,7 +25,6 @@ import json
 import math
 import random
 import time
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 from snare_ros.crops import BACKGROUND_RGB, DILATE_PX, kept_pixels
+from snare_ros.dataset.simsnare.generate import object_rng
 from snare_ros.dataset.simsnare.render import VIEW_STEP_DEG, ViewCamera, ViewRenderer
 from snare_ros.dataset.snare_format import load_records
 from snare_ros.models import load_grounding_model
@@ -73,7 +73,7 @@ def old_draw(rng: np.random.Generator) -> ViewCamera:
 
 
 def object_camera(draw: str, object_id: str, seed: int) -> ViewCamera:
-    rng = np.random.default_rng([seed, zlib.crc32(f"{object_id}/camera".encode())])
+    rng = object_rng(seed, object_id, "camera")
     return old_draw(rng) if draw == "old" else ViewCamera.draw(rng)
 
 

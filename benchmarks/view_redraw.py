@@ -21,7 +21,6 @@ import argparse
 import json
 import shutil
 import time
-import zlib
 from pathlib import Path
 
 import cv2
@@ -29,6 +28,7 @@ import numpy as np
 from checkpoints import checkpoint_scores, groups, paired
 from tqdm import tqdm
 
+from snare_ros.dataset.simsnare.generate import object_rng
 from snare_ros.dataset.simsnare.render import ViewCamera, ViewRenderer
 from snare_ros.dataset.snare_format import load_records, view_key
 from snare_ros.models.grounding import DEFAULT_CHECKPOINT
@@ -38,7 +38,7 @@ REDRAW_ROOT = Path("data/redraw")
 
 
 def redrawn_camera(object_id: str, camera_seed: int) -> ViewCamera:
-    return ViewCamera.draw(np.random.default_rng([camera_seed, zlib.crc32(f"{object_id}/redraw".encode())]))
+    return ViewCamera.draw(object_rng(camera_seed, object_id, "redraw"))
 
 
 def redraw(dataset: Path, fold: str, camera_seed: int, out: Path) -> Path:

@@ -89,9 +89,9 @@ def plan_objects(preset: Preset, seed: int) -> list[PlannedObject]:
     return planned
 
 
-def object_rng(seed: int, obj: PlannedObject, purpose: str) -> np.random.Generator:
+def object_rng(seed: int, object_id: str, purpose: str) -> np.random.Generator:
     """A generator of its own for each object and purpose; object seeds repeat across categories."""
-    return np.random.default_rng([seed, zlib.crc32(f"{obj.object_id}/{purpose}".encode())])
+    return np.random.default_rng([seed, zlib.crc32(f"{object_id}/{purpose}".encode())])
 
 
 def read_progress(out_dir: Path) -> dict[str, dict]:
@@ -143,7 +143,7 @@ def render_all(out_dir: Path, planned: list[PlannedObject], image_size: int, see
     with ViewRenderer(image_size) as renderer, progress.open("a") as log:
         for obj in tqdm(todo, desc="rendering views", unit="object"):
             model = build_object(obj.category, obj.seed)
-            camera = ViewCamera.draw(object_rng(seed, obj, "camera"))
+            camera = ViewCamera.draw(object_rng(seed, obj.object_id, "camera"))
             views = renderer.render(model, camera)
             for i, (crop, parts) in enumerate(zip(views.crops, views.part_crops, strict=True)):
                 cv2.imwrite(str(out_dir / "views" / f"{view_key(obj.object_id, i)}.png"), crop[..., ::-1])
@@ -179,7 +179,7 @@ def write_expressions(planned: list[PlannedObject], facts: dict[str, dict], seed
     other_categories = {c: [o.object_id for o in planned if o.fold == fold_of(c) and o.category != c]
                         for c in category_members}
     for obj in tqdm(planned, desc="writing expressions", unit="object"):
-        rng = object_rng(seed, obj, "expressions")
+        rng = object_rng(seed, obj.object_id, "expressions")
         wanted = train_per_type if obj.fold == "train" else EXPRESSIONS_PER_TYPE
         same_category = [i for i in category_members[obj.category] if i != obj.object_id]
         for visual in (True, False):
