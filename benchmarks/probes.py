@@ -60,6 +60,7 @@ from snare_ros.models.encoders import (
     colour_histograms,
     minilm_embeddings,
     object_pixels,
+    silhouette_log_aspect,
 )
 from snare_ros.models.training.contrastive import load_view_images
 from snare_ros.sim.objects import COLOR_SYNONYMS
@@ -278,8 +279,8 @@ def silhouette_profile(images: torch.Tensor) -> torch.Tensor:
     profiles = torch.stack([on.float().mean(dim=2), on.float().mean(dim=1), runs(on, 2) / 4, runs(on, 1) / 4], 1)
     height, width = on.any(dim=2).float().mean(dim=1), on.any(dim=1).float().mean(dim=1)
     fill = on.float().mean(dim=(1, 2)) / (height * width).clamp_min(1e-6)
-    aspect = torch.log(height.clamp_min(1e-3) / width.clamp_min(1e-3))
-    return torch.cat([bands(profiles).flatten(1), torch.stack([height, width, fill, aspect], 1)], dim=1)
+    return torch.cat([bands(profiles).flatten(1), torch.stack([height, width, fill, silhouette_log_aspect(on)], 1)],
+                     dim=1)
 
 
 def image_features(encoder: MiniLMCNNEncoder, images: np.ndarray) -> dict[str, Features]:

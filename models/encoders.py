@@ -105,6 +105,13 @@ def object_pixels(images: torch.Tensor) -> torch.Tensor:
     return (images != torch.tensor(BACKGROUND_RGB, dtype=images.dtype)).any(dim=-1)
 
 
+def silhouette_log_aspect(on: torch.Tensor) -> torch.Tensor:
+    """bool [B, H, W] object pixels (object_pixels) -> [B]: log of how many rows over how many columns of the
+    crop hold the object (0 for a crop without any): its proportion, whatever its colour or category."""
+    rows, columns = on.any(dim=2).sum(dim=1), on.any(dim=1).sum(dim=1)
+    return torch.log(rows.clamp_min(1) / columns.clamp_min(1))
+
+
 def colour_histograms(images: torch.Tensor, levels: int = COLOUR_LEVELS) -> torch.Tensor:
     """uint8 [B, H, W, 3] -> [B, HISTOGRAM_DIM]: the share of the object's pixels (not the background) in
     each colour bin, over the whole crop and in each quadrant (where a colour is: a lid on top, legs

@@ -12,6 +12,7 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.crops import BACKGROUND_RGB
 from snare_ros.dataset.simsnare.captions import counterfactual, view_facts
 from snare_ros.dataset.snare_format import view_key
+from snare_ros.models.encoders import object_pixels, silhouette_log_aspect
 from snare_ros.models.training.contrastive import (
     CaptionSet,
     ContrastiveConfig,
@@ -19,7 +20,6 @@ from snare_ros.models.training.contrastive import (
     contrastive_loss,
     part_classes,
     part_map_loss,
-    silhouette_log_aspect,
     train_encoder,
     true_of,
 )
@@ -221,7 +221,7 @@ def test_silhouette_proportion_is_the_object_pixels_box_whatever_the_colour():
     crops = np.tile(np.array(BACKGROUND_RGB, np.uint8), (3, 16, 16, 1))
     crops[0, 2:14, 6:9] = (200, 30, 30)  # 12 rows by 3 columns
     crops[1, 7:9, 1:15] = (0, 0, 0)  # 2 by 14, black
-    aspects = silhouette_log_aspect(torch.from_numpy(crops))
+    aspects = silhouette_log_aspect(object_pixels(torch.from_numpy(crops)))
     assert aspects.tolist() == pytest.approx([np.log(12 / 3), np.log(2 / 14), 0.0])
 
 

@@ -23,7 +23,14 @@ from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.captions import counterfactual, object_captions, view_facts
 from snare_ros.dataset.snare_format import view_key
 
-from ..encoders import MiniLMCNNEncoder, PhraseTable, minilm_embeddings, object_pixels, resize_crops
+from ..encoders import (
+    MiniLMCNNEncoder,
+    PhraseTable,
+    minilm_embeddings,
+    object_pixels,
+    resize_crops,
+    silhouette_log_aspect,
+)
 from ..heads import FEATURE_DIM, normalise
 
 
@@ -213,20 +220,6 @@ def part_map_loss(logits: torch.Tensor, classes: torch.Tensor) -> torch.Tensor:
     return torch.stack([loss[cells].mean() for cells in (shown, ~shown) if cells.any()]).mean()
 
 
-def silhouette_log_aspect(images: torch.Tensor) -> torch.Tensor:
-    """uint8 [B, H, W, 3] crops -> [B]: log of the height over the width of the box of the object's pixels
-    (0 for a crop without any)."""
-    on = object_pixels(images)
-    spans = []
-    for axis in (2, 1):  # rows that hold object pixels give the height, columns the width
-        filled = on.any(dim=axis)
-        index = torch.arange(filled.shape[1])
-        first = torch.where(filled, index, filled.shape[1]).min(dim=1).values
-        last = torch.where(filled, index, -1).max(dim=1).values
-        spans.append((last - first + 1).clamp_min(1).float())
-    return torch.where(on.flatten(1).any(dim=1), torch.log(spans[0] / spans[1]), 0.0)
-
-
 def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveConfig, seed: int = 0,
                   progress: bool = True, part_maps: np.ndarray | None = None) -> MiniLMCNNEncoder:
     """Pre-train projection + CNN on captions of the objects' views (images[i] are objects[i]'s 8 views;
@@ -251,6 +244,8 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
     part_columns = captions.part_columns()
     part_readout = torch.nn.Linear(FEATURE_DIM, len(part_columns)) if config.part_loss_weight else None
     proportion_readout = torch.nn.Linear(FEATURE_DIM, 1) if config.proportion_loss_weight else None
+    # Once for every view: a shift of a few pixels leaves a crop's proportion as it is (its margins are wider).
+    proportions = silhouette_log_aspect(object_pixels(flat_images[..., :3])) if proportion_readout else None
     readouts = [r for r in (part_readout, proportion_readout) if r is not None]
     parameters = [*encoder.parameters(), scale, *(q for r in readouts for q in r.parameters())]
     optimiser = torch.optim.AdamW(parameters, lr=config.lr, weight_decay=config.weight_decay)
@@ -273,7 +268,7 @@ def train_encoder(objects: list[dict], images: np.ndarray, config: ContrastiveCo
                     part_readout(normalise(image_features)), captions.image_facts[members][:, part_columns])
             if proportion_readout is not None:
                 loss = loss + config.proportion_loss_weight * F.mse_loss(
-                    proportion_readout(normalise(image_features))[:, 0], silhouette_log_aspect(batch[..., :3]))
+                    proportion_readout(normalise(image_features))[:, 0], proportions[members])
             if part_logits is not None:
                 loss = loss + config.part_map_weight * part_map_loss(part_logits, batch[..., 3])
             optimiser.zero_grad()
