@@ -102,7 +102,8 @@ def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
         raise CheckpointError(f"{path}: has no {kind!r} head (it holds {sorted(heads)})")
     try:
         spec = heads[kind]
-        head = build_head(spec["kind"], spec["pool"], int(spec["dim"]))
+        head = build_head(spec["kind"], spec["pool"], int(spec["dim"]),
+                          prior_weight=float(spec.get("prior_weight", 0.0)))
     except (KeyError, TypeError, ValueError) as err:
         raise CheckpointError(f"{path}: description of head {kind!r} is invalid: {err!r}") from err
     if list(head.parameters()):

@@ -127,3 +127,18 @@ def test_absent_head_and_unknown_encoder(checkpoint, tmp_path):
         load_grounding_model(path, head="match")
     with pytest.raises(ValueError, match="head must be one of"):
         load_grounding_model(checkpoint, head="rotator")
+
+
+def test_a_heads_prior_weight_travels_in_its_description(saved, tmp_path):
+    _, modules = saved
+    path = tmp_path / "prior.pt"
+    meta = heads_meta()
+    meta["lagor"]["prior_weight"] = 0.25
+    save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta}, modules)
+    assert load_grounding_model(path, head="lagor").head.prior_weight == 0.25
+    assert load_grounding_model(path, head="match").head.prior_weight == 0.0  # not described: the paper's head
+    for bad in (-1.0, "heavy", None):
+        meta["lagor"]["prior_weight"] = bad
+        save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta}, modules)
+        with pytest.raises(CheckpointError, match="prior.pt.*head 'lagor' is invalid"):
+            load_grounding_model(path, head="lagor")

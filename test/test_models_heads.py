@@ -15,7 +15,7 @@ from snare_ros.models.heads import (
     fused,
     normalise,
 )
-from snare_ros.models.training.loop import RunSpec, TrainConfig, evaluate, train_head
+from snare_ros.models.training.loop import PRIOR_WEIGHTS, RunSpec, TrainConfig, evaluate, train_head
 from snare_ros.models.training.phenomena import PHENOMENA
 from snare_ros.models.training.report import summarise, welch_tests
 from snare_ros.models.training.train import load_config, parse_seeds
@@ -51,6 +51,42 @@ def test_score_fusion_averages_each_views_own_scores():
     assert fused(head, "features") is head
     with pytest.raises(ValueError, match="fusion must be one of"):
         fused(head, "vote")
+
+
+@torch.no_grad()
+def test_the_prior_adds_its_weight_of_the_zero_shot_logits():
+    torch.manual_seed(0)
+    text, views = normalise(torch.randn(2, 512)), normalise(torch.randn(2, 3, 2, 512))
+    zero_shot = ZeroShotHead("mean")(text, views)
+    for head in (MatchHead(), LagorHead(), ViewFedLagorHead()):
+        head.eval()
+        paper = head(text, views)
+        head.prior_weight = 0.5
+        torch.testing.assert_close(head(text, views), paper + 0.5 * zero_shot)
+    assert build_head("lagor", "max", prior_weight=0.25).prior_weight == 0.25
+    with pytest.raises(ValueError, match="zero-shot head takes no prior_weight"):
+        build_head("zero-shot", "mean", prior_weight=0.5)
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="prior_weight must be finite"):
+            build_head("match", "max", prior_weight=bad)
+
+
+def test_a_prior_row_fits_only_its_weight_on_val(folds):
+    match = train_head(RunSpec("MATCH two", "match", "two", "max"), folds, TrainConfig(epochs=1), seed=0,
+                       progress=False)
+    spec = RunSpec("MATCH two + prior", "match", "two", "max", init="MATCH two", prior=True)
+    prior = train_head(spec, folds, TrainConfig(), seed=0, init=match.head, progress=False)
+    on_val = {}
+    for weight in PRIOR_WEIGHTS:
+        match.head.prior_weight = weight
+        on_val[weight] = evaluate(match.head, folds["val"], "two", seed=0).metrics["all"]
+    match.head.prior_weight = 0.0
+    assert prior.val.metrics["all"] == max(on_val.values())
+    assert prior.head.prior_weight == min(w for w, a in on_val.items() if a == max(on_val.values()))
+    for name, weights in match.head.state_dict().items():
+        torch.testing.assert_close(prior.head.state_dict()[name], weights)  # nothing retrained
+    with pytest.raises(ValueError, match="a prior row needs init"):
+        train_head(spec, folds, TrainConfig(), seed=0, progress=False)
 
 
 def test_zero_shot_prefers_the_candidate_matching_the_text():

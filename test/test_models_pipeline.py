@@ -13,6 +13,7 @@ from snare_ros.crops import square_crop
 from snare_ros.models import load_grounding_model
 from snare_ros.models.checkpoint import read_checkpoint
 from snare_ros.models.training.evaluate import evaluate_checkpoint
+from snare_ros.models.training.loop import PRIOR_WEIGHTS
 from snare_ros.models.training.train import main
 
 pytestmark = pytest.mark.integration  # the training CLI end to end (minutes of training on one core)
@@ -52,6 +53,8 @@ def test_simsnare_run_writes_table_results_and_plot(simsnare_output):
     results = json.loads((out / "results.json").read_text())
     assert set(results["LaGOR two"]) == {"0"}
     assert {"view_exact", "view_within_one"} <= set(results["LaGOR two"]["0"]["test"])
+    assert results["LaGOR two + prior"]["0"]["prior_weight"] in PRIOR_WEIGHTS
+    assert "prior_weight" not in results["LaGOR two"]["0"]
     table = (out / "table.md").read_text()
     comparisons = yaml.safe_load(open("config/models/simsnare.yaml"))["comparisons"]
     assert "| MATCH one | one |" in table and f"Bonferroni over {len(comparisons)} tests" in table
@@ -97,7 +100,8 @@ def test_shipped_checkpoint_describes_itself(simsnare_output):
     meta, tensors = read_checkpoint(simsnare_output / "shipped.pt")
     assert meta["encoder"] == {"kind": "minilm-cnn", "resolution": 32}
     assert set(meta["heads"]) == {"zero-shot", "match", "lagor"}
-    assert meta["heads"]["lagor"]["row"] == "LaGOR two" and "view_exact" in meta["heads"]["lagor"]["test"]
+    assert meta["heads"]["lagor"]["row"] == "LaGOR two + prior" and "view_exact" in meta["heads"]["lagor"]["test"]
+    assert meta["heads"]["lagor"]["prior_weight"] in PRIOR_WEIGHTS and meta["heads"]["zero-shot"]["prior_weight"] == 0
     assert len(meta["data_fingerprint"]) == 16 and "--seeds 0" in meta["reproduce"]
     assert all(t.dtype in (torch.float16, torch.int64) for t in tensors.values())
     gains = meta["heads"]["lagor"]["second_view_gain"]
@@ -162,3 +166,8 @@ def test_parallel_seeds_give_the_same_results_as_one_process(tmp_path):
     summary = json.loads((tmp_path / "out1" / "summary.json").read_text())
     assert {k: summary["tests"][-1][k] for k in extra} == extra and summary["seeds"] == [0, 1]
     assert json.loads((tmp_path / "out1" / "results.json").read_text()) == results[1]
+    config["rows"].append({"name": "MATCH one + prior", "head": "match", "views": "one", "pool": "max",
+                           "init": "MATCH one", "prior": True})
+    (tmp_path / "config1.yaml").write_text(yaml.safe_dump(config))
+    with pytest.raises(ValueError, match=r"results.json has no results for the config's rows \['MATCH one \+ prior'\]"):
+        main(["--config", str(tmp_path / "config1.yaml"), "--report-only"])

@@ -31,10 +31,16 @@ rows:
   - {name: LaGOR two, head: lagor, views: two, pool: max, init: MATCH two}
   # Beyond the paper: the view estimate feeds the scorer (heads.ViewFedLagorHead), trained from scratch.
   - {name: LaGOR view-fed two, head: lagor-view, views: two, pool: max}
+  # Beyond the paper: a trained row's head as it is plus the zero-shot logits, their weight fitted on val
+  # (heads.MatchHead.prior_weight); nothing is retrained.
+  - {name: MATCH two + prior, head: match, views: two, pool: max, init: MATCH two, prior: true}
+  - {name: MATCH all + prior, head: match, views: all, pool: max, init: MATCH all, prior: true}
+  - {name: LaGOR two + prior, head: lagor, views: two, pool: max, init: LaGOR two, prior: true}
 # Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
 # maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds, and MATCH against zero-shot on
 # all views as in the paper's table (added after the first two seeds of the 39k-train run were seen), and
-# the view-fed LaGOR against the paper's (added with that row); Bonferroni over all twelve.
+# the view-fed LaGOR against the paper's (added with that row), and each prior row against its row (added with
+# them); Bonferroni over all eighteen.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
@@ -48,6 +54,12 @@ comparisons:
   - {better: MATCH all, worse: MATCH one, fold: test}
   - {better: LaGOR view-fed two, worse: LaGOR two, fold: val}
   - {better: LaGOR view-fed two, worse: LaGOR two, fold: test}
+  - {better: MATCH two + prior, worse: MATCH two, fold: val}
+  - {better: MATCH two + prior, worse: MATCH two, fold: test}
+  - {better: MATCH all + prior, worse: MATCH all, fold: val}
+  - {better: MATCH all + prior, worse: MATCH all, fold: test}
+  - {better: LaGOR two + prior, worse: LaGOR two, fold: val}
+  - {better: LaGOR two + prior, worse: LaGOR two, fold: test}
 ship:
   seed: 0
-  heads: {zero-shot: zero-shot two, match: MATCH two, lagor: LaGOR two}
+  heads: {zero-shot: zero-shot two, match: MATCH two + prior, lagor: LaGOR two + prior}

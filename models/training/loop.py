@@ -23,6 +23,7 @@ from .features import UNLABELLED, FeatureFold
 from .phenomena import PHENOMENA, phenomena
 
 VIEW_SETS = {"one": 1, "two": 2, "all": NUM_VIEWS}
+PRIOR_WEIGHTS = (0.0, 0.125, 0.25, 0.5, 1.0)  # heads.MatchHead's prior_weight, tried on the validation fold
 EVAL_BATCH = 4096
 
 
@@ -35,6 +36,7 @@ class RunSpec:
     views: str
     pool: str
     init: str | None = None  # the row whose trained head this one starts from (LaGOR: two-view MATCH)
+    prior: bool = False  # init's trained head as it is, plus a zero-shot prior whose weight is fitted on val
 
 
 @dataclass(frozen=True)
@@ -203,9 +205,29 @@ def fit(head: nn.Module, spec: RunSpec, folds: dict[str, FeatureFold], config: T
     return best
 
 
+def fit_prior(spec: RunSpec, folds: dict[str, FeatureFold], seed: int, trained: nn.Module) -> TrainedHead:
+    """The trained head with the PRIOR_WEIGHTS weight best on val (the smallest of equals); nothing retrained."""
+    head = build_head(spec.head, spec.pool, trained.dim)
+    head.load_state_dict(trained.state_dict())
+    best: tuple[float, Evaluation] | None = None
+    for weight in PRIOR_WEIGHTS:
+        head.prior_weight = weight
+        current = evaluate(head, folds["val"], spec.views, seed)
+        if best is None or current.metrics["all"] > best[1].metrics["all"]:
+            best = (weight, current)
+    head.prior_weight = best[0]
+    test = evaluate(head, folds["test"], spec.views, seed) if "test" in folds else None
+    return TrainedHead(spec, seed, head, 0, best[1], test)
+
+
 def train_head(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
                init: nn.Module | None = None, progress: bool = True) -> TrainedHead:
-    """Train one head (zero-shot only evaluates); LaGOR starts from `init`, a trained two-view MATCH."""
+    """Train one head (zero-shot only evaluates); LaGOR starts from `init`, a trained two-view MATCH; a prior
+    row fits only its prior's weight to `init`."""
+    if spec.prior:
+        if init is None:
+            raise ValueError(f"row {spec.name!r}: a prior row needs init, the row whose trained head it takes")
+        return fit_prior(spec, folds, seed, init)
     torch.manual_seed(seed)
     head = build_head(spec.head, spec.pool, folds["train"].texts.shape[1], config.dropout)
     if init is not None:

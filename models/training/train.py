@@ -172,6 +172,8 @@ def trained_seeds(rows: list[RunSpec], folds: dict[str, FeatureFold], train: Tra
 
 def seed_record(trained: TrainedHead, seconds: float) -> dict:
     out = {"val": trained.val.metrics, "best_epoch": trained.best_epoch, "seconds": round(seconds, 2)}
+    if trained.spec.prior:
+        out["prior_weight"] = trained.head.prior_weight
     if trained.test is not None:
         out["test"] = trained.test.metrics
     return out
@@ -194,6 +196,10 @@ def rewrite_report(out_dir: Path, config: dict) -> str:
     """summary.json, table.md and plot.png again from results.json, with the config's current rows and
     comparisons (say, after adding a t-test); the data fingerprint and command stay those of the run."""
     results = json.loads((out_dir / "results.json").read_text())
+    missing = [row["name"] for row in config["rows"] if row["name"] not in results]
+    if missing:
+        raise ValueError(f"{out_dir / 'results.json'} has no results for the config's rows {missing}: train them "
+                         "(--stages features,heads) or leave them out of the config")
     run = json.loads((out_dir / "summary.json").read_text())
     seeds = sorted({int(seed) for per_seed in results.values() for seed in per_seed})
     table, _ = write_report(out_dir, config, results, seeds, run["data_fingerprint"], run["command"])
@@ -208,6 +214,7 @@ def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniL
     for kind, row in config["ship"]["heads"].items():
         t = trained[row]
         heads_meta[kind] = {"kind": t.spec.head, "pool": t.spec.pool, "views": t.spec.views, "dim": t.head.dim,
+                            "prior_weight": getattr(t.head, "prior_weight", 0.0),
                             "row": row, "seed": t.seed, "best_epoch": t.best_epoch,
                             "val": t.val.metrics, "test": t.test.metrics if t.test else {},
                             "second_view_gain": gains[kind], "over_seeds": summary.get(row, {})}
