@@ -87,6 +87,9 @@ def test_a_prior_row_fits_only_its_weight_on_val(folds):
         torch.testing.assert_close(prior.head.state_dict()[name], weights)  # nothing retrained
     with pytest.raises(ValueError, match="a prior row needs init"):
         train_head(spec, folds, TrainConfig(), seed=0, progress=False)
+    zero_shot = RunSpec("zero-shot two + prior", "zero-shot", "two", "mean", init="zero-shot two", prior=True)
+    with pytest.raises(ValueError, match="a prior is for a trained head"):
+        train_head(zero_shot, folds, TrainConfig(), seed=0, init=ZeroShotHead(), progress=False)
 
 
 def test_zero_shot_prefers_the_candidate_matching_the_text():

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 
-from ..heads import LagorHead, ViewFedLagorHead, build_head
+from ..heads import LagorHead, MatchHead, ViewFedLagorHead, build_head
 from .features import UNLABELLED, FeatureFold
 from .phenomena import PHENOMENA, phenomena
 
@@ -208,6 +208,9 @@ def fit(head: nn.Module, spec: RunSpec, folds: dict[str, FeatureFold], config: T
 def fit_prior(spec: RunSpec, folds: dict[str, FeatureFold], seed: int, trained: nn.Module) -> TrainedHead:
     """The trained head with the PRIOR_WEIGHTS weight best on val (the smallest of equals); nothing retrained."""
     head = build_head(spec.head, spec.pool, trained.dim)
+    if not isinstance(head, MatchHead):
+        raise ValueError(f"row {spec.name!r}: a prior is for a trained head (match, lagor, lagor-view), "
+                         f"not {spec.head}")
     head.load_state_dict(trained.state_dict())
     best: tuple[float, Evaluation] | None = None
     for weight in PRIOR_WEIGHTS:
