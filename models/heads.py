@@ -86,7 +86,7 @@ class MatchHead(nn.Module):
 
     def prior(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor | float:
         """prior_weight x the zero-shot logits [B, M]."""
-        return self.prior_weight * cosine_logits(text, views.mean(dim=-2)) if self.prior_weight else 0.0
+        return self.prior_weight * cosine_logits(text, pool_views(views, "mean")) if self.prior_weight else 0.0
 
 
 class LagorHead(MatchHead):
