@@ -9,6 +9,8 @@ would see an arm that never arrives), and its scene_file loads what the camera i
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
@@ -32,16 +34,14 @@ HOSTED_NODES: dict[str, tuple[type[Node], ...]] = {
 def run_with_world(node_types: tuple[type[Node], ...], argv: list[str] | None = None) -> int:
     """Run the given node classes (SimNode and drivers) around one new SimWorld."""
 
-    def nodes() -> list[Node]:
+    def nodes() -> Iterator[Node]:
         world = SimWorld()
-        built = []
         for make in node_types:
             node = make(world)
-            built.append(node)
+            yield node  # run() destroys it even if a later check or node fails
             if node.get_parameter("use_sim_time").value:
                 raise ParameterError(f"parameter 'use_sim_time': {SIM_TIME_REASON}")
             node.add_on_set_parameters_callback(refuse_sim_time)
-        return built
 
     return run(nodes, argv)
 

@@ -18,6 +18,7 @@ import threading
 import time
 import traceback
 from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -369,10 +370,11 @@ class GrounderNode(LifecycleNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    def make_nodes() -> list[GrounderNode]:
+    def make_nodes() -> Iterator[GrounderNode]:
         node = GrounderNode()
+        yield node  # run() destroys it even if it fails to start
         node.watch_signals()  # before the model loads: a signal then still gets its clean stop
-        return [node.started()]
+        node.started()
     return run(make_nodes, argv)
 
 

@@ -37,6 +37,7 @@ def node_env() -> dict[str, str]:
     env.setdefault("HF_HUB_OFFLINE", "1")
     env.setdefault("PYTHONUNBUFFERED", "1")
     env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")  # node logs reach their files at once
+    env.setdefault("PYTHONFAULTHANDLER", "1")  # a node that dies of a signal leaves its Python stacks in its log
     return env
 
 

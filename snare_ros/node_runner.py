@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gc
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable
 
 import rclpy
 from rclpy.executors import (
@@ -60,13 +60,19 @@ class NodeExecutor(MultiThreadedExecutor):
         return finished
 
 
-def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None, threads: int = 4) -> int:
-    """Build nodes and spin them until SIGINT/SIGTERM; a ParameterError exits 2 with its message."""
+def run(make_nodes: Callable[[], Iterable[Node]], argv: list[str] | None = None, threads: int = 4) -> int:
+    """Build nodes and spin them until SIGINT/SIGTERM; a ParameterError exits 2 with its message.
+
+    make_nodes may be a generator yielding each node as soon as it exists: one that fails to start after
+    it is made is still destroyed here. A node left for the interpreter's exit kept its DDS participant to
+    the last, and the process then died of SIGSEGV now and then (seen once in CI, the grounder refusing a
+    model name, with other nodes in the domain)."""
     rclpy.init(args=argv if argv is not None else sys.argv)
-    nodes: Sequence[Node] = ()
+    nodes: list[Node] = []
     executor = NodeExecutor(num_threads=threads)
     try:
-        nodes = make_nodes()
+        for node in make_nodes():
+            nodes.append(node)
         for node in nodes:
             executor.add_node(node)
         # What starting made (modules, the model, the world) lives as long as the process. Left to the
@@ -92,6 +98,7 @@ def run(make_nodes: Callable[[], Sequence[Node]], argv: list[str] | None = None,
             if close is not None:
                 close()
             node.destroy_node()
+        gc.collect()  # a node whose constructor failed is garbage in a cycle: it goes now, not at exit
         if rclpy.ok():
             rclpy.shutdown()
     return 0

@@ -32,6 +32,38 @@ def test_a_signal_while_the_grounder_configures_exits_cleanly(tmp_path, sig):
     assert "Traceback" not in log.read_text() and "ready:" not in log.read_text()
 
 
+LIVE_NODES_AFTER_MAIN = """
+import gc, sys
+from importlib import import_module
+from rclpy.node import Node
+module, function = sys.argv[1].split(":")
+code = getattr(import_module(module), function)(["node", "--ros-args", "-p", sys.argv[2]])
+gc.collect()
+live = 0
+for obj in gc.get_objects():
+    if isinstance(obj, Node):
+        try:
+            obj.get_name()
+            live += 1
+        except Exception:  # InvalidHandle: destroyed
+            pass
+print(code, live)
+"""
+
+
+@pytest.mark.parametrize("main,parameter", [
+    ("snare_ros.grounder_node:main", "model:=transformer"),  # made, then fails to configure
+    ("snare_ros.bringup:sim_main", "use_sim_time:=true"),  # made, then refused by the executable
+    ("snare_ros.bringup:sim_main", "scene_file:=/nonexistent.yaml"),  # refused in its constructor
+])
+def test_a_node_that_fails_to_start_is_destroyed_before_the_process_exits(main, parameter):
+    """A grounder left alive for the interpreter's exit (its DDS participant with it) died of SIGSEGV in CI."""
+    done = subprocess.run([sys.executable, "-c", LIVE_NODES_AFTER_MAIN, main, parameter], env=node_env(),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[-2:] == ["2", "0"], done.stdout + done.stderr[-2000:]
+
+
 def test_the_executor_shutdown_ends_its_thread_pool():
     """An idle pool thread left running once kept an executable from exiting after SIGINT (Python 3.12)."""
     import threading
