@@ -47,9 +47,11 @@ class SequenceGaps:
         return number - nearest - 1
 
 
-def view_problems(ids: Sequence[int], centroids: Sequence[Sequence[float]]) -> list[str]:
+def view_problems(ids: Sequence[int], centroids: Sequence[Sequence[float]],
+                  crop_problems: Sequence[str | None]) -> list[str]:
     """Why a segmented view cannot be trusted: id 0 (it means "nothing chosen"), an id twice, a centroid
-    that is not finite; [] for a good view."""
+    that is not finite, a crop the model cannot read (crop_problems: why, per object, None where readable);
+    [] for a good view."""
     problems = []
     if 0 in ids:
         problems.append("an object has id 0, which means nothing chosen")
@@ -59,4 +61,22 @@ def view_problems(ids: Sequence[int], centroids: Sequence[Sequence[float]]) -> l
     broken = [i for i, c in zip(ids, centroids, strict=True) if not all(math.isfinite(v) for v in c)]
     if broken:
         problems.append(f"objects {broken} have a centroid that is not finite")
+    unreadable = [(i, why) for i, why in zip(ids, crop_problems, strict=True) if why is not None]
+    if unreadable:
+        problems.append(f"objects {[i for i, _ in unreadable]} have a crop that cannot be read ({unreadable[0][1]})")
+    return problems
+
+
+def vantage_table_problems(names: Sequence[str], azimuths: Sequence[float]) -> list[str]:
+    """Why the arm's vantage table cannot be used: no vantage, an empty or repeated name, an azimuth that is
+    not finite; [] for a good table."""
+    problems = [] if names else ["it names no vantage point"]
+    if any(not name.strip() for name in names):
+        problems.append("a vantage point has an empty name")
+    repeated = sorted(n for n, count in Counter(names).items() if count > 1)
+    if repeated:
+        problems.append(f"names {repeated} appear more than once")
+    broken = [n for n, azimuth in zip(names, azimuths, strict=True) if not math.isfinite(azimuth)]
+    if broken:
+        problems.append(f"vantage points {broken} have an azimuth that is not finite")
     return problems

@@ -28,6 +28,17 @@ def image_to_numpy(msg: Image) -> np.ndarray:
     return array[..., 0] if channels == 1 else array
 
 
+def crop_problem(msg: Image) -> str | None:
+    """Why an object's crop cannot go to the model (it takes a non-empty rgb8 image); None if it can."""
+    if msg.encoding != "rgb8" or msg.width == 0 or msg.height == 0:
+        return f"the crop is {msg.encoding or 'unencoded'} {msg.width}x{msg.height}; a non-empty rgb8 image is needed"
+    try:
+        image_to_numpy(msg)
+    except ValueError as err:
+        return str(err)
+    return None
+
+
 def numpy_to_image(array: np.ndarray, encoding: str, header=None) -> Image:
     dtype, channels = ENCODINGS[encoding]
     array = np.ascontiguousarray(array, dtype=dtype)

@@ -204,24 +204,35 @@ def test_a_goal_brings_its_own_settings(pipeline, two_blocks):
 
 
 def test_views_with_unusable_objects_are_ignored_with_a_warning(pipeline, processes, two_blocks):
-    from snare_msgs.msg import SegmentedObject, SegmentedView
+    from sensor_msgs.msg import Image
+    from snare_msgs.msg import SegmentedObject, SegmentedView, VantagePoint, VantageTable
 
     from snare_ros import qos
 
     truth = two_blocks
     bad = pipeline.node.create_publisher(SegmentedView, "/snare/objects", qos.RESULTS)
-    objects = [SegmentedObject(id=7), SegmentedObject(id=7), SegmentedObject(id=0)]
+    bad_table = pipeline.node.create_publisher(VantageTable, "/arm/vantages", qos.LATCHED)
+    readable = Image(encoding="rgb8", width=1, height=1, step=3, data=bytes(3))
+    objects = [SegmentedObject(id=i, crop=readable) for i in (7, 7, 0)]
     objects[1].centroid.x = float("nan")
-    pipeline.spin_until(lambda: bad.get_subscription_count() > 0, 10, "the grounder")
-    for _ in range(5):
-        view = SegmentedView(objects=objects)
-        view.header.stamp = pipeline.node.get_clock().now().to_msg()
-        bad.publish(view)
-    (result,) = ask(pipeline, "the red box")
-    assert nearest_object(truth, result.chosen_position) == "red_box" and 7 not in result.candidate_ids
+    objects.append(SegmentedObject(id=9, crop=Image(encoding="bgra8", width=2, height=2, step=8, data=bytes(16))))
+    pipeline.spin_until(lambda: bad.get_subscription_count() > 0 and bad_table.get_subscription_count() > 0, 10,
+                        "the grounder")
+    try:
+        bad_table.publish(VantageTable(vantages=[VantagePoint(name="left_high", azimuth_deg=float("nan"))]))
+        for _ in range(5):
+            view = SegmentedView(objects=objects)
+            view.header.stamp = pipeline.node.get_clock().now().to_msg()
+            bad.publish(view)
+        (result,) = ask(pipeline, "the red box")
+    finally:
+        pipeline.node.destroy_publisher(bad_table)
+    assert nearest_object(truth, result.chosen_position) == "red_box" and {7, 9}.isdisjoint(result.candidate_ids)
+    assert result.num_views == 2  # the second vantage still comes from the arm's last good table
     log = next(n.log for n in processes.processes if n.name == "grounder").read_text()
     assert "ignoring a view on /snare/objects" in log and "ids [7] appear more than once" in log
-    assert "id 0" in log and "not finite" in log
+    assert "id 0" in log and "not finite" in log and "objects [9] have a crop that cannot be read" in log
+    assert "ignoring a vantage table" in log and "['left_high'] have an azimuth that is not finite" in log
 
 
 def test_a_burst_of_50_expressions_gets_50_results_in_order(pipeline, two_blocks):

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from snare_ros.referent import cut_note, known_words
-from snare_ros.requests import REQUESTS_PER_MS, SequenceGaps, request_ids, view_problems
+from snare_ros.requests import REQUESTS_PER_MS, SequenceGaps, request_ids, vantage_table_problems, view_problems
 
 
 def test_request_ids_count_up_and_a_restart_starts_above_every_earlier_id():
@@ -38,14 +38,48 @@ def test_sequence_gaps_keep_a_bounded_number_of_runs():
     assert len(gaps.runs) == 4
 
 
-@pytest.mark.parametrize("ids,centroids,problem", [
-    ([1, 2], [(0, 0, 0), (1, 1, 1)], None),
-    ([0, 2], [(0, 0, 0), (1, 1, 1)], "id 0"),
-    ([3, 3], [(0, 0, 0), (1, 1, 1)], "[3] appear more than once"),
-    ([1, 2], [(0, math.nan, 0), (1, 1, math.inf)], "[1, 2] have a centroid that is not finite"),
+@pytest.mark.parametrize("ids,centroids,crops,problem", [
+    ([1, 2], [(0, 0, 0), (1, 1, 1)], [None, None], None),
+    ([0, 2], [(0, 0, 0), (1, 1, 1)], [None, None], "id 0"),
+    ([3, 3], [(0, 0, 0), (1, 1, 1)], [None, None], "[3] appear more than once"),
+    ([1, 2], [(0, math.nan, 0), (1, 1, math.inf)], [None, None], "[1, 2] have a centroid that is not finite"),
+    ([1, 2], [(0, 0, 0), (1, 1, 1)], [None, "the crop is bgra8"], "[2] have a crop that cannot be read (the crop is"),
 ])
-def test_views_with_unusable_objects_are_refused(ids, centroids, problem):
-    problems = view_problems(ids, centroids)
+def test_views_with_unusable_objects_are_refused(ids, centroids, crops, problem):
+    problems = view_problems(ids, centroids, crops)
+    assert (problems == []) if problem is None else any(problem in p for p in problems)
+
+
+def image(encoding: str, width: int, height: int, step: int, size: int):
+    from sensor_msgs.msg import Image
+
+    return Image(encoding=encoding, width=width, height=height, step=step, data=bytes(size))
+
+
+@pytest.mark.parametrize("crop,problem", [
+    (image("rgb8", 4, 3, 12, 36), None),
+    (image("bgra8", 4, 3, 16, 48), "the crop is bgra8 4x3; a non-empty rgb8 image is needed"),
+    (image("mono8", 4, 3, 4, 12), "the crop is mono8"),
+    (image("", 0, 0, 0, 0), "the crop is unencoded 0x0"),
+    (image("rgb8", 0, 5, 0, 0), "the crop is rgb8 0x5"),
+    (image("rgb8", 4, 3, 63, 36), "rgb8 image 4x3 has step 63 and 36 bytes; expected step 12"),
+    (image("rgb8", 4, 3, 12, 35), "has step 12 and 35 bytes"),
+])
+def test_a_crop_the_model_cannot_read_is_named_with_why(crop, problem):
+    from snare_ros.ros_io import crop_problem
+
+    assert crop_problem(crop) == problem if problem is None else problem in crop_problem(crop)
+
+
+@pytest.mark.parametrize("names,azimuths,problem", [
+    (["initial", "left_high"], [0.0, 40.0], None),
+    ([], [], "it names no vantage point"),
+    (["initial", " "], [0.0, 40.0], "an empty name"),
+    (["left", "left"], [0.0, 40.0], "names ['left'] appear more than once"),
+    (["left", "right"], [math.nan, math.inf], "vantage points ['left', 'right'] have an azimuth that is not finite"),
+])
+def test_a_vantage_table_the_grounder_cannot_use_is_refused(names, azimuths, problem):
+    problems = vantage_table_problems(names, azimuths)
     assert (problems == []) if problem is None else any(problem in p for p in problems)
 
 

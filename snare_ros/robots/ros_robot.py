@@ -24,9 +24,9 @@ from snare_msgs.msg import SegmentedView, VantageTable
 from snare_ros import qos
 from snare_ros.action_client import ThreadSafeActionClient
 from snare_ros.referent import RequestError, Status
-from snare_ros.requests import view_problems
+from snare_ros.requests import vantage_table_problems, view_problems
 from snare_ros.robots import SeenObject
-from snare_ros.ros_io import image_to_numpy, stamp_seconds
+from snare_ros.ros_io import crop_problem, image_to_numpy, stamp_seconds
 from snare_ros.timing import LookTimes, Timings
 
 Check = Callable[[str], None]
@@ -85,7 +85,8 @@ class RosRobot:
 
     def on_view(self, msg: SegmentedView, info: dict) -> None:
         problems = view_problems([o.id for o in msg.objects],
-                                 [(o.centroid.x, o.centroid.y, o.centroid.z) for o in msg.objects])
+                                 [(o.centroid.x, o.centroid.y, o.centroid.z) for o in msg.objects],
+                                 [crop_problem(o.crop) for o in msg.objects])
         if problems:
             self.node.get_logger().warning(f"ignoring a view on {self.views_topic}: {'; '.join(problems)}",
                                            throttle_duration_sec=5.0)
@@ -100,6 +101,11 @@ class RosRobot:
             self.seen.notify_all()
 
     def on_table(self, msg: VantageTable) -> None:
+        problems = vantage_table_problems([v.name for v in msg.vantages], [v.azimuth_deg for v in msg.vantages])
+        if problems:
+            self.node.get_logger().warning(f"ignoring a vantage table (keeping the last good one, "
+                                           f"{', '.join(self.table) or 'none'}): {'; '.join(problems)}")
+            return
         self.table = {v.name: v.azimuth_deg for v in msg.vantages}
         self.node.get_logger().info(f"the arm's vantage points: {', '.join(self.table)}")
 
