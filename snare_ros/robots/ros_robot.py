@@ -104,7 +104,8 @@ class RosRobot:
         problems = vantage_table_problems([v.name for v in msg.vantages], [v.azimuth_deg for v in msg.vantages])
         if problems:
             self.node.get_logger().warning(f"ignoring a vantage table (keeping the last good one, "
-                                           f"{', '.join(self.table) or 'none'}): {'; '.join(problems)}")
+                                           f"{', '.join(self.table) or 'none'}): {'; '.join(problems)}",
+                                           throttle_duration_sec=5.0)
             return
         self.table = {v.name: v.azimuth_deg for v in msg.vantages}
         self.node.get_logger().info(f"the arm's vantage points: {', '.join(self.table)}")
