@@ -12,8 +12,10 @@ of the per-record differences, with a 95% interval and a paired t-test; "flips" 
 checkpoint gets right more often than the other. --candidate-fusion scores has the candidate's heads score each
 view alone and average the scores (with the baseline the same checkpoint: what score fusion buys); --views
 runs every head on one view set instead of its own. Splits: all, visual, blind; phenomena are
-models/training/phenomena.py's (from the words alone). --candidate defaults to the shipped checkpoint. The
-last line of stdout is the JSON of figures.
+models/training/phenomena.py's (from the words alone). --candidate defaults to the shipped checkpoint. A fold
+may be a records file instead: `--dataset data/simsnare --folds benchmarks/written_expressions.json` runs the
+61 expressions written by hand, from the views alone and without the generator, for 30 test-fold pairs
+(38 visual, 23 blind; README, Benchmarks). The last line of stdout is the JSON of figures.
 """
 
 from __future__ import annotations
@@ -28,7 +30,9 @@ import numpy as np
 import torch
 from scipy import stats
 
+from snare_ros.constants import NUM_VIEWS
 from snare_ros.dataset.simsnare.generate import dataset_version
+from snare_ros.dataset.snare_format import load_records, view_key
 from snare_ros.models.checkpoint import load_module_weights, read_checkpoint
 from snare_ros.models.encoders import MiniLMCNNEncoder
 from snare_ros.models.grounding import DEFAULT_CHECKPOINT, build_encoder, load_head
@@ -52,8 +56,10 @@ def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: 
     if not isinstance(encoder, MiniLMCNNEncoder):
         raise SystemExit(f"{checkpoint}: holds a {encoder.kind!r} encoder; this compares the offline MiniLM + CNN")
     load_module_weights(checkpoint, encoder, "encoder", tensors)
-    digest = hashlib.sha256(checkpoint.read_bytes() + str(dataset.resolve()).encode()).hexdigest()[:12]
-    paths = {name: dataset / f"{name}.json" for name in folds}
+    paths = {name: fold_path(dataset, name) for name in folds}
+    written = [str(path.resolve()) for name, path in paths.items() if name.endswith(".json")]
+    digest = hashlib.sha256(checkpoint.read_bytes() + str([str(dataset.resolve()), *written]).encode()
+                            ).hexdigest()[:12]
     data = extract_features(encoder, paths, dataset / "views", FEATURES_ROOT / f"checkpoint-{digest}",
                             Path("data/cache"), progress=False, dataset_version=dataset_version(list(paths.values())))
     features = data.load()
@@ -68,6 +74,20 @@ def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: 
             correct = probabilities.argmax(-1) == fold.labels.numpy()
             scores.setdefault(kind, {})[name] = correct[:, rows[name]].mean(axis=0)
     return {name: subset(fold, rows[name]) for name, fold in features.items()}, scores
+
+
+def fold_path(dataset: Path, fold: str) -> Path:
+    """A dataset fold ("val") or a records file of the dataset's objects (a name ending in .json, such as
+    benchmarks/written_expressions.json); SystemExit naming the objects the dataset has no views of."""
+    if not fold.endswith(".json"):
+        return dataset / f"{fold}.json"
+    path = Path(fold)
+    missing = sorted({o for r in load_records(path) for o in r.objects
+                      if not all((dataset / "views" / f"{view_key(o, v)}.png").is_file() for v in range(NUM_VIEWS))})
+    if missing:
+        raise SystemExit(f"{path}: {dataset} has no views of {', '.join(missing[:5])}"
+                         f"{' and more' if len(missing) > 5 else ''}")
+    return path
 
 
 def paired(baseline: np.ndarray, candidate: np.ndarray) -> dict:
@@ -104,7 +124,8 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, required=True)
     parser.add_argument("--candidate", type=Path, default=DEFAULT_CHECKPOINT)
     parser.add_argument("--dataset", type=Path, default=Path("data/simsnare_full"))
-    parser.add_argument("--folds", default="val,test")
+    parser.add_argument("--folds", default="val,test",
+                        help="dataset folds, or records files of the dataset's objects (names ending in .json)")
     parser.add_argument("--heads", default="zero-shot,match,lagor")
     parser.add_argument("--records", type=int, help="at most this many records per fold (a seeded sample)")
     parser.add_argument("--seed", type=int, default=0, help="seeds the random second views and the sample")

@@ -145,7 +145,10 @@ RULES = [
     Rule(r"^(\.venv/bin/python )?benchmarks/episodes\.py ", "smaller",
          {"--episodes": "1", "--dataset": "{tiny}", "--baseline-checkpoint": "models/checkpoints/default.pt"}),
     Rule(r"^(\.venv/bin/python )?benchmarks/vantages\.py ", "smaller", {"--episodes": "1", "--dataset": "{tiny}"}),
-    Rule(r"^(\.venv/bin/python )?benchmarks/checkpoints\.py ", "smaller",
+    Rule(r"^(\.venv/bin/python )?benchmarks/checkpoints\.py .*written_expressions", "help",
+         why="the written expressions name the medium preset's test objects, which the tiny dataset lacks; "
+             "test_checkpoint_comparison.py checks the file and the records-file fold"),
+    Rule(r"^(\.venv/bin/python )?benchmarks/checkpoints\.py (?!.*written_expressions)", "smaller",
          {"--baseline": "models/checkpoints/default.pt", "--dataset": "{tiny}", "--records": "20"}),
     Rule(r"^(\.venv/bin/python )?benchmarks/view_redraw\.py ", "smaller",
          {"--dataset": "{tiny}", "--heads": "lagor", "--out": "{tmp}/redraw"}),
