@@ -107,8 +107,10 @@ class RosRobot:
                                            f"{', '.join(self.table) or 'none'}): {'; '.join(problems)}",
                                            throttle_duration_sec=5.0)
             return
-        self.table = {v.name: v.azimuth_deg for v in msg.vantages}
-        self.node.get_logger().info(f"the arm's vantage points: {', '.join(self.table)}")
+        table = {v.name: v.azimuth_deg for v in msg.vantages}
+        if table != self.table:  # the same table again (a latched republish, a flood) is not news
+            self.table = table
+            self.node.get_logger().info(f"the arm's vantage points: {', '.join(self.table)}")
 
     def vantages(self) -> dict[str, float]:
         return dict(self.table)
