@@ -15,28 +15,34 @@ from snare_ros.timing import Timings
 ENCODINGS = {"rgb8": (np.uint8, 3), "mono8": (np.uint8, 1), "32FC1": (np.float32, 1), "32SC1": (np.int32, 1)}
 
 
-def image_to_numpy(msg: Image) -> np.ndarray:
-    """HxW or HxWxC array of an image message; ValueError on an unknown encoding or a size mismatch."""
+def image_problem(msg: Image) -> str | None:
+    """Why an image message cannot be read (an unknown encoding, a step or size that disagree); None if it can."""
     if msg.encoding not in ENCODINGS:
-        raise ValueError(f"unsupported image encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})")
+        return f"unsupported image encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
     dtype, channels = ENCODINGS[msg.encoding]
-    itemsize = np.dtype(dtype).itemsize
-    if msg.step != msg.width * channels * itemsize or len(msg.data) != msg.step * msg.height:
-        raise ValueError(f"{msg.encoding} image {msg.width}x{msg.height} has step {msg.step} and "
-                         f"{len(msg.data)} bytes; expected step {msg.width * channels * itemsize}")
+    step = msg.width * channels * np.dtype(dtype).itemsize
+    if msg.step != step or len(msg.data) != msg.step * msg.height:
+        return f"{msg.encoding} image {msg.width}x{msg.height} has step {msg.step} and {len(msg.data)} bytes; " \
+               f"expected step {step}"
+    return None
+
+
+def image_to_numpy(msg: Image) -> np.ndarray:
+    """HxW or HxWxC array of an image message; ValueError (image_problem's) when it cannot be read."""
+    problem = image_problem(msg)
+    if problem is not None:
+        raise ValueError(problem)
+    dtype, channels = ENCODINGS[msg.encoding]
     array = np.frombuffer(bytes(msg.data), dtype=dtype).reshape(msg.height, msg.width, channels)
     return array[..., 0] if channels == 1 else array
 
 
 def crop_problem(msg: Image) -> str | None:
-    """Why an object's crop cannot go to the model (it takes a non-empty rgb8 image); None if it can."""
+    """Why an object's crop cannot go to the model (it takes a non-empty, readable rgb8 image); None if it can.
+    Checked without decoding: the grounder decodes the crop when it uses it."""
     if msg.encoding != "rgb8" or msg.width == 0 or msg.height == 0:
         return f"the crop is {msg.encoding or 'unencoded'} {msg.width}x{msg.height}; a non-empty rgb8 image is needed"
-    try:
-        image_to_numpy(msg)
-    except ValueError as err:
-        return str(err)
-    return None
+    return image_problem(msg)
 
 
 def numpy_to_image(array: np.ndarray, encoding: str, header=None) -> Image:
