@@ -47,6 +47,11 @@ class SequenceGaps:
         return number - nearest - 1
 
 
+def repeated(values: Sequence) -> list:
+    """The values that appear more than once, sorted."""
+    return sorted(v for v, count in Counter(values).items() if count > 1)
+
+
 def view_problems(ids: Sequence[int], centroids: Sequence[Sequence[float]],
                   crop_problems: Sequence[str | None]) -> list[str]:
     """Why a segmented view cannot be trusted: id 0 (it means "nothing chosen"), an id twice, a centroid
@@ -55,9 +60,8 @@ def view_problems(ids: Sequence[int], centroids: Sequence[Sequence[float]],
     problems = []
     if 0 in ids:
         problems.append("an object has id 0, which means nothing chosen")
-    repeated = sorted(i for i, count in Counter(ids).items() if count > 1)
-    if repeated:
-        problems.append(f"ids {repeated} appear more than once")
+    if twice := repeated(ids):
+        problems.append(f"ids {twice} appear more than once")
     broken = [i for i, c in zip(ids, centroids, strict=True) if not all(math.isfinite(v) for v in c)]
     if broken:
         problems.append(f"objects {broken} have a centroid that is not finite")
@@ -73,9 +77,8 @@ def vantage_table_problems(names: Sequence[str], azimuths: Sequence[float]) -> l
     problems = [] if names else ["it names no vantage point"]
     if any(not name.strip() for name in names):
         problems.append("a vantage point has an empty name")
-    repeated = sorted(n for n, count in Counter(names).items() if count > 1)
-    if repeated:
-        problems.append(f"names {repeated} appear more than once")
+    if twice := repeated(names):
+        problems.append(f"names {twice} appear more than once")
     broken = [n for n, azimuth in zip(names, azimuths, strict=True) if not math.isfinite(azimuth)]
     if broken:
         problems.append(f"vantage points {broken} have an azimuth that is not finite")
