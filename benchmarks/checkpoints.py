@@ -57,7 +57,7 @@ def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: 
         raise SystemExit(f"{checkpoint}: holds a {encoder.kind!r} encoder; this compares the offline MiniLM + CNN")
     load_module_weights(checkpoint, encoder, "encoder", tensors)
     paths = {name: fold_path(dataset, name) for name in folds}
-    written = [str(path.resolve()) for name, path in paths.items() if name.endswith(".json")]
+    written = [str(path.resolve()) for name, path in paths.items() if is_records_file(name)]
     digest = hashlib.sha256(checkpoint.read_bytes() + str([str(dataset.resolve()), *written]).encode()
                             ).hexdigest()[:12]
     data = extract_features(encoder, paths, dataset / "views", FEATURES_ROOT / f"checkpoint-{digest}",
@@ -76,10 +76,15 @@ def checkpoint_scores(checkpoint: Path, dataset: Path, folds: list[str], heads: 
     return {name: subset(fold, rows[name]) for name, fold in features.items()}, scores
 
 
+def is_records_file(fold: str) -> bool:
+    """--folds names a records file (benchmarks/written_expressions.json) rather than a dataset fold ("val")."""
+    return fold.endswith(".json")
+
+
 def fold_path(dataset: Path, fold: str) -> Path:
-    """A dataset fold ("val") or a records file of the dataset's objects (a name ending in .json, such as
-    benchmarks/written_expressions.json); SystemExit naming the objects the dataset has no views of."""
-    if not fold.endswith(".json"):
+    """A dataset fold or a records file of the dataset's objects (is_records_file); SystemExit naming the
+    objects the dataset has no views of."""
+    if not is_records_file(fold):
         return dataset / f"{fold}.json"
     path = Path(fold)
     missing = sorted({o for r in load_records(path) for o in r.objects
