@@ -103,7 +103,7 @@ def load_head(path: Path, kind: str, meta: dict, tensors: dict) -> nn.Module:
     try:
         spec = heads[kind]
         head = build_head(spec["kind"], spec["pool"], int(spec["dim"]),
-                          prior_weight=float(spec.get("prior_weight", 0.0)))
+                          prior_weight=float(spec.get("prior_weight", 0.0)), members=spec.get("members", 1))
     except (KeyError, TypeError, ValueError) as err:
         raise CheckpointError(f"{path}: description of head {kind!r} is invalid: {err!r}") from err
     if list(head.parameters()):

@@ -1,4 +1,5 @@
-"""Grounding heads on frozen, L2-normalised 512-d features: zero-shot, MATCH, LaGOR and a view-fed LaGOR.
+"""Grounding heads on frozen, L2-normalised 512-d features: zero-shot, MATCH, LaGOR, a view-fed LaGOR and an
+ensemble of MATCH heads.
 
 Every head scores each of M candidates from N views of it (pooled by max or mean over views), so the
 same weights serve SNARE's two objects and a table of three, from one look or several.
@@ -126,6 +127,26 @@ class ViewFedLagorHead(LagorHead):
         return pool_views(per_view, self.pool)[..., 0] + self.prior(text, views)
 
 
+class EnsembleHead(nn.Module):
+    """Beyond the paper: MATCH heads of one row trained from different seeds, their log-probabilities averaged
+    (a normalised geometric mean of their probabilities). On frozen features the seeds' heads disagree where the
+    features say little, and the mean is surer than any one of them (model card: four MATCH heads on all views,
+    about +2 points on the test fold's categories)."""
+
+    kind = MatchHead.kind
+
+    def __init__(self, members: list[MatchHead]):
+        super().__init__()
+        if len(members) < 2 or any(type(m) is not MatchHead for m in members) \
+                or len({(m.pool, m.dim) for m in members}) != 1:
+            raise ValueError("an ensemble takes two or more MATCH heads of one pool and dimension")
+        self.members = nn.ModuleList(members)
+        self.pool, self.dim = members[0].pool, members[0].dim
+
+    def forward(self, text: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(text, views).log_softmax(-1) for m in self.members]).mean(0)
+
+
 class ScoreFusion(nn.Module):
     """Beyond the paper: a head that scores each view alone and averages the scores (a geometric mean of the
     per-view probabilities) instead of pooling the views' features first, so that a view with clear evidence
@@ -152,16 +173,22 @@ HEADS: dict[str, type[ZeroShotHead] | type[MatchHead]] = {
 
 
 def build_head(kind: str, pool: str, dim: int = FEATURE_DIM, dropout: float = 0.1,
-               prior_weight: float = 0.0) -> nn.Module:
-    """prior_weight (MatchHead's zero-shot prior) for the trained heads only: zero-shot is the prior."""
+               prior_weight: float = 0.0, members: int = 1) -> nn.Module:
+    """prior_weight (MatchHead's zero-shot prior) for the trained heads only: zero-shot is the prior; members > 1
+    makes an EnsembleHead of that many MATCH heads (without a prior)."""
     if kind not in HEADS:
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {kind!r}")
     if pool not in POOLS:
         raise ValueError(f"pool must be one of {POOLS}, got {pool!r}")
+    if members != 1 and (kind != MatchHead.kind or prior_weight or type(members) is not int or members < 2):
+        raise ValueError(f"an ensemble is of two or more MATCH heads without a prior, got members={members!r} "
+                         f"of {kind} with prior_weight {prior_weight!r}")
     if kind == ZeroShotHead.kind:
         if prior_weight:
             raise ValueError("the zero-shot head takes no prior_weight")
         return ZeroShotHead(pool=pool, dim=dim)
     if not 0.0 <= prior_weight < float("inf"):
         raise ValueError(f"prior_weight must be finite and >= 0, got {prior_weight!r}")
+    if members != 1:
+        return EnsembleHead([MatchHead(pool, dim, dropout) for _ in range(members)])
     return HEADS[kind](pool=pool, dim=dim, dropout=dropout, prior_weight=prior_weight)

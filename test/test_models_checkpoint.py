@@ -8,7 +8,7 @@ from snare_ros.dataset.simsnare.generate import DATASET_VERSION
 from snare_ros.models import DEFAULT_CHECKPOINT, CheckpointError, load_grounding_model
 from snare_ros.models.checkpoint import read_checkpoint, save_checkpoint
 from snare_ros.models.encoders import MiniLMCNNEncoder
-from snare_ros.models.heads import LagorHead, MatchHead
+from snare_ros.models.heads import EnsembleHead, LagorHead, MatchHead, build_head, normalise
 
 torch.set_num_threads(1)  # the machine is shared; one thread is faster than two contended ones
 
@@ -142,3 +142,32 @@ def test_a_heads_prior_weight_travels_in_its_description(saved, tmp_path):
         save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta}, modules)
         with pytest.raises(CheckpointError, match="prior.pt.*head 'lagor' is invalid"):
             load_grounding_model(path, head="lagor")
+
+
+def test_an_ensemble_head_travels_with_its_member_count(saved, tmp_path):
+    _, modules = saved
+    torch.manual_seed(1)
+    ensemble = build_head("match", "max", members=3).eval()
+    path = tmp_path / "ensemble.pt"
+    meta = heads_meta()
+    meta["match"]["members"] = 3
+    save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta},
+                    {**modules, "heads.match": ensemble})
+    model = load_grounding_model(path, head="match")
+    assert isinstance(model.head, EnsembleHead) and len(model.head.members) == 3 and model.head_kind == "match"
+    assert_same_state(model.head, ensemble)
+    text, views = np.ones(512), np.random.default_rng(0).normal(size=(2, 2, 512))
+    with torch.no_grad():
+        expected = ensemble(normalise(torch.ones(1, 512)), normalise(torch.as_tensor(views, dtype=torch.float32))[None])
+    np.testing.assert_allclose(model.decide(text, views).probabilities, expected.softmax(-1)[0].numpy(), atol=1e-3)
+    meta["match"]["members"] = 2  # the description does not match the weights stored
+    save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta},
+                    {**modules, "heads.match": ensemble})
+    with pytest.raises(CheckpointError, match="ensemble.pt"):
+        load_grounding_model(path, head="match")
+    meta["match"]["members"] = 3
+    meta["lagor"]["members"] = 3
+    save_checkpoint(path, {"encoder": modules["encoder"].spec(), "heads": meta},
+                    {**modules, "heads.match": ensemble})
+    with pytest.raises(CheckpointError, match="head 'lagor' is invalid.*ensemble is of two or more MATCH heads"):
+        load_grounding_model(path, head="lagor")

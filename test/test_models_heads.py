@@ -6,6 +6,7 @@ import torch
 from fixtures.synthetic import synthetic_snare
 
 from snare_ros.models.heads import (
+    EnsembleHead,
     LagorHead,
     MatchHead,
     ScoreFusion,
@@ -90,6 +91,33 @@ def test_a_prior_row_fits_only_its_weight_on_val(folds):
     zero_shot = RunSpec("zero-shot two + prior", "zero-shot", "two", "mean", init="zero-shot two", prior=True)
     with pytest.raises(ValueError, match="a prior is for a trained head"):
         train_head(zero_shot, folds, TrainConfig(), seed=0, init=ZeroShotHead(), progress=False)
+
+
+def test_an_ensemble_row_averages_the_log_probabilities_of_heads_trained_from_its_seeds(folds):
+    config = TrainConfig(epochs=1)
+    single = train_head(RunSpec("MATCH two", "match", "two", "max"), folds, config, seed=3, progress=False)
+    spec = RunSpec("MATCH two ensemble", "match", "two", "max", members=2)
+    ensemble = train_head(spec, folds, config, seed=3, progress=False)
+    assert isinstance(ensemble.head, EnsembleHead) and len(ensemble.head.members) == 2
+    first, second = ensemble.head.members
+    for name, weights in single.head.state_dict().items():  # member 0 is the row's own seed's head
+        torch.testing.assert_close(first.state_dict()[name], weights)
+        assert not torch.equal(second.state_dict()[name], weights)
+    text, views = normalise(torch.randn(4, 512)), normalise(torch.randn(4, 2, 2, 512))
+    with torch.no_grad():
+        torch.testing.assert_close(ensemble.head(text, views),
+                                   (first(text, views).log_softmax(-1) + second(text, views).log_softmax(-1)) / 2)
+    assert ensemble.val.metrics["all"] > 60 and ensemble.test.probabilities.shape == (8, 50, 2)
+    with pytest.raises(ValueError, match="an ensemble is of two or more MATCH heads trained from scratch"):
+        train_head(RunSpec("LaGOR two ensemble", "lagor", "two", "max", members=2), folds, config, seed=0,
+                   progress=False)
+    with pytest.raises(ValueError, match="starts from an ensemble"):
+        train_head(RunSpec("LaGOR two", "lagor", "two", "max", init="MATCH two ensemble"), folds, config, seed=0,
+                   init=ensemble.head, progress=False)
+    for kind, members, prior in (("zero-shot", 2, 0.0), ("match", 2, 0.5), ("match", 0, 0.0), ("match", 2.5, 0.0)):
+        with pytest.raises(ValueError, match="an ensemble is of two or more MATCH heads without a prior"):
+            build_head(kind, "max", members=members, prior_weight=prior)
+    assert type(build_head("match", "max", members=1)) is MatchHead
 
 
 def test_zero_shot_prefers_the_candidate_matching_the_text():

@@ -36,11 +36,14 @@ rows:
   - {name: MATCH two + prior, head: match, views: two, pool: max, init: MATCH two, prior: true}
   - {name: MATCH all + prior, head: match, views: all, pool: max, init: MATCH all, prior: true}
   - {name: LaGOR two + prior, head: lagor, views: two, pool: max, init: LaGOR two, prior: true}
+  # Beyond the paper: four MATCH heads on all views, member k trained as the MATCH all row with seed + 1000 k (member
+  # 0 is that row's head), their log-probabilities averaged (heads.EnsembleHead).
+  - {name: MATCH all ensemble, head: match, views: all, pool: max, members: 4}
 # Four of the paper's five tests (LaGOR vs two-view and all-view MATCH, val and test; its fifth, meanpool vs
 # maxpool, is in snare.yaml) plus the two the acceptance asks for on both folds, and MATCH against zero-shot on
 # all views as in the paper's table (added after the first two seeds of the 39k-train run were seen), and
 # the view-fed LaGOR against the paper's (added with that row), and each prior row against its row (added with
-# them); Bonferroni over all eighteen.
+# them), and the ensemble against its first member's row (added with it); Bonferroni over all twenty.
 comparisons:
   - {better: LaGOR two, worse: MATCH two, fold: val}
   - {better: LaGOR two, worse: MATCH two, fold: test}
@@ -60,6 +63,8 @@ comparisons:
   - {better: MATCH all + prior, worse: MATCH all, fold: test}
   - {better: LaGOR two + prior, worse: LaGOR two, fold: val}
   - {better: LaGOR two + prior, worse: LaGOR two, fold: test}
+  - {better: MATCH all ensemble, worse: MATCH all, fold: val}
+  - {better: MATCH all ensemble, worse: MATCH all, fold: test}
 ship:
   seed: 0
   heads: {zero-shot: zero-shot two, match: MATCH two + prior, lagor: LaGOR two + prior}

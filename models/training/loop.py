@@ -8,7 +8,7 @@ Two-view sets take the start view plus a second, different view drawn from a see
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import torch
@@ -18,13 +18,14 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 
-from ..heads import LagorHead, MatchHead, ViewFedLagorHead, build_head
+from ..heads import EnsembleHead, LagorHead, MatchHead, ViewFedLagorHead, build_head
 from .features import UNLABELLED, FeatureFold
 from .phenomena import PHENOMENA, phenomena
 
 VIEW_SETS = {"one": 1, "two": 2, "all": NUM_VIEWS}
 PRIOR_WEIGHTS = (0.0, 0.125, 0.25, 0.5, 1.0)  # heads.MatchHead's prior_weight, tried on the validation fold
 EVAL_BATCH = 4096
+ENSEMBLE_SEED_STEP = 1000  # member k of a row's ensemble trains with seed + k * this: member 0 is the row's seed
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,7 @@ class RunSpec:
     pool: str
     init: str | None = None  # the row whose trained head this one starts from (LaGOR: two-view MATCH)
     prior: bool = False  # init's trained head as it is, plus a zero-shot prior whose weight is fitted on val
+    members: int = 1  # > 1: an ensemble (heads.EnsembleHead) of MATCH heads, member k trained with seed + k * 1000
 
 
 @dataclass(frozen=True)
@@ -226,11 +228,15 @@ def fit_prior(spec: RunSpec, folds: dict[str, FeatureFold], seed: int, trained: 
 def train_head(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
                init: nn.Module | None = None, progress: bool = True) -> TrainedHead:
     """Train one head (zero-shot only evaluates); LaGOR starts from `init`, a trained two-view MATCH; a prior
-    row fits only its prior's weight to `init`."""
+    row fits only its prior's weight to `init`; an ensemble row trains each of its members."""
+    if isinstance(init, EnsembleHead):
+        raise ValueError(f"row {spec.name!r}: starts from an ensemble; a row starts from one trained head")
     if spec.prior:
         if init is None:
             raise ValueError(f"row {spec.name!r}: a prior row needs init, the row whose trained head it takes")
         return fit_prior(spec, folds, seed, init)
+    if spec.members != 1:
+        return train_ensemble(spec, folds, config, seed, init, progress)
     torch.manual_seed(seed)
     head = build_head(spec.head, spec.pool, folds["train"].texts.shape[1], config.dropout)
     if init is not None:
@@ -243,3 +249,19 @@ def train_head(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig
     head.eval()
     test = evaluate(head, folds["test"], spec.views, seed) if "test" in folds else None
     return TrainedHead(spec, seed, head, best_epoch, best_val, test)
+
+
+def train_ensemble(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainConfig, seed: int,
+                   init: nn.Module | None, progress: bool) -> TrainedHead:
+    """Each member as the row's head alone would train with its own seed; evaluated with the row's seed. The best
+    epoch reported is the latest of the members'."""
+    if init is not None or spec.head != MatchHead.kind or type(spec.members) is not int or spec.members < 2:
+        raise ValueError(f"row {spec.name!r}: an ensemble is of two or more MATCH heads trained from scratch, got "
+                         f"members={spec.members!r} of {spec.head}{' with init' if init is not None else ''}")
+    member_spec = replace(spec, members=1)
+    members = [train_head(member_spec, folds, config, seed + k * ENSEMBLE_SEED_STEP, progress=progress)
+               for k in range(spec.members)]
+    head = EnsembleHead([m.head for m in members]).eval()
+    test = evaluate(head, folds["test"], spec.views, seed) if "test" in folds else None
+    return TrainedHead(spec, seed, head, max(m.best_epoch for m in members),
+                       evaluate(head, folds["val"], spec.views, seed), test)

@@ -214,7 +214,7 @@ def ship_checkpoint(path: Path, config: dict, encoder_spec: dict, encoder: MiniL
     for kind, row in config["ship"]["heads"].items():
         t = trained[row]
         heads_meta[kind] = {"kind": t.spec.head, "pool": t.spec.pool, "views": t.spec.views, "dim": t.head.dim,
-                            "prior_weight": getattr(t.head, "prior_weight", 0.0),
+                            "prior_weight": getattr(t.head, "prior_weight", 0.0), "members": t.spec.members,
                             "row": row, "seed": t.seed, "best_epoch": t.best_epoch,
                             "val": t.val.metrics, "test": t.test.metrics if t.test else {},
                             "second_view_gain": gains[kind], "over_seeds": summary.get(row, {})}
