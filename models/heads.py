@@ -168,6 +168,13 @@ def fused(head: nn.Module, fusion: str) -> nn.Module:
     return ScoreFusion(head) if fusion == "scores" else head
 
 
+def check_ensemble(kind: str, members: object, prior_weight: float = 0.0) -> None:
+    """ValueError unless `members` heads of `kind` can form an EnsembleHead: two or more MATCH heads, no prior."""
+    if kind != MatchHead.kind or prior_weight or type(members) is not int or members < 2:
+        raise ValueError(f"an ensemble is of two or more MATCH heads without a prior, got members={members!r} "
+                         f"of {kind} with prior_weight {prior_weight!r}")
+
+
 HEADS: dict[str, type[ZeroShotHead] | type[MatchHead]] = {
     "zero-shot": ZeroShotHead, "match": MatchHead, "lagor": LagorHead, "lagor-view": ViewFedLagorHead}
 
@@ -180,9 +187,8 @@ def build_head(kind: str, pool: str, dim: int = FEATURE_DIM, dropout: float = 0.
         raise ValueError(f"head must be one of {HEAD_KINDS}, got {kind!r}")
     if pool not in POOLS:
         raise ValueError(f"pool must be one of {POOLS}, got {pool!r}")
-    if members != 1 and (kind != MatchHead.kind or prior_weight or type(members) is not int or members < 2):
-        raise ValueError(f"an ensemble is of two or more MATCH heads without a prior, got members={members!r} "
-                         f"of {kind} with prior_weight {prior_weight!r}")
+    if members != 1:
+        check_ensemble(kind, members, prior_weight)
     if kind == ZeroShotHead.kind:
         if prior_weight:
             raise ValueError("the zero-shot head takes no prior_weight")

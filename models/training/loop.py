@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from snare_ros.constants import NUM_VIEWS
 
-from ..heads import EnsembleHead, LagorHead, MatchHead, ViewFedLagorHead, build_head
+from ..heads import EnsembleHead, LagorHead, MatchHead, ViewFedLagorHead, build_head, check_ensemble
 from .features import UNLABELLED, FeatureFold
 from .phenomena import PHENOMENA, phenomena
 
@@ -38,7 +38,7 @@ class RunSpec:
     pool: str
     init: str | None = None  # the row whose trained head this one starts from (LaGOR: two-view MATCH)
     prior: bool = False  # init's trained head as it is, plus a zero-shot prior whose weight is fitted on val
-    members: int = 1  # > 1: an ensemble (heads.EnsembleHead) of MATCH heads, member k trained with seed + k * 1000
+    members: int = 1  # > 1: an ensemble (heads.EnsembleHead); member k trains with seed + k * ENSEMBLE_SEED_STEP
 
 
 @dataclass(frozen=True)
@@ -255,9 +255,14 @@ def train_ensemble(spec: RunSpec, folds: dict[str, FeatureFold], config: TrainCo
                    init: nn.Module | None, progress: bool) -> TrainedHead:
     """Each member as the row's head alone would train with its own seed; evaluated with the row's seed. The best
     epoch reported is the latest of the members'."""
-    if init is not None or spec.head != MatchHead.kind or type(spec.members) is not int or spec.members < 2:
-        raise ValueError(f"row {spec.name!r}: an ensemble is of two or more MATCH heads trained from scratch, got "
-                         f"members={spec.members!r} of {spec.head}{' with init' if init is not None else ''}")
+    if init is not None:
+        raise ValueError(f"row {spec.name!r}: an ensemble is of two or more MATCH heads trained from scratch, "
+                         "without init")
+    try:
+        check_ensemble(spec.head, spec.members)
+    except ValueError as err:
+        raise ValueError(f"row {spec.name!r}: an ensemble is of two or more MATCH heads trained from scratch "
+                         f"({err})") from err
     member_spec = replace(spec, members=1)
     members = [train_head(member_spec, folds, config, seed + k * ENSEMBLE_SEED_STEP, progress=progress)
                for k in range(spec.members)]
